@@ -1,0 +1,7 @@
+"""``python -m hepsopt``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,100 @@
+"""Model options: each erratum of the paper is a named choice (see README, "Errata as options").
+
+Presets: ``paper`` (the paper as evidently implemented; what its tables were computed with),
+``printed`` (the equations exactly as printed) and ``consistent`` (every erratum fixed; default
+for optimisation).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from ..errors import InputError
+
+#: option -> (allowed choices, one-line description)
+CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
+    "transition_rolling": (("printed", "implemented", "consistent"),
+                           "eq (23): printed 0.094176*cos(theta) N without the mass; implemented "
+                           "0.48*m*g*f*cos(theta) (front axle, no buoyancy); consistent f*(m g - B)*cos(theta)"),
+    "eq23_angle": (("printed", "theta"), "eq (23) hard-codes 20 deg; 'theta' uses the slipway angle"),
+    "transition_density": (("printed", "consistent"),
+                           "eqs (24)-(25) use rho = 1000 kg/m3 (11578.5 = 1000 g 1.18048); consistent: 1025"),
+    "waterline_length": (("printed", "consistent"),
+                         "V_c, S_BH, R_F, R_A use L_wl = d/sin(theta); the text derives d/tan(theta)"),
+    "wetted_surface_beam": (("printed", "consistent"),
+                            "S_BH printed with 1.5043; R_F and R_A use C_M*B = 1.701"),
+    "transom": (("paper", "holtrop"),
+                "R_TR = 1/2 rho A_M V^2 (C_6 = 1 on the midship area) or Holtrop-Mennen c6 on the transom"),
+    "wave_resistance": (("frozen", "speed_dependent"),
+                        "R_W = 267 d^2/sin(theta) acts at zero speed; Holtrop-Mennen speed factor instead"),
+    "inertia": (("literal", "once"),
+                "eq (26) with 1.05 m a inside F_res (effective mass 2.05 m) or counted once (1.05 m)"),
+    "toe_draft": (("fitted", "archimedes"),
+                  "draft at the slipway toe: the paper's (fitted law, 0.685 m at 860 kg, 20 deg) or Archimedes"),
+    "water_draft": (("fixed", "archimedes"),
+                    "water phase hull at its design draft for every load (the paper: 8.7 km/h at all "
+                    "loads) or at the Archimedes draft of the actual mass"),
+    "propeller_thrust": (("printed", "implemented", "open_water"),
+                         "eq (20) n_g K_T/K_Q P/v as printed; with the effective factor the paper evidently "
+                         "used; or a K_T(J)/K_Q(J) open-water propeller (n in rev/s)"),
+    "transition_traction": (("power_hyperbola", "envelope"),
+                            "transition wheel force P/u with no torque cap (as the tables) or the motor envelope"),
+    "gradeability_traction": (("power_hyperbola", "envelope"),
+                              "gradeability (Fig 11) from P/v with no torque cap, or the motor envelope"),
+    "traction_limit": (("off", "on"), "tyre adhesion limit mu*N_driven on the wheel force (paper: off)"),
+}
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """A choice for every erratum; see :data:`CHOICES`."""
+
+    transition_rolling: str = "consistent"
+    eq23_angle: str = "theta"
+    transition_density: str = "consistent"
+    waterline_length: str = "consistent"
+    wetted_surface_beam: str = "consistent"
+    transom: str = "holtrop"
+    wave_resistance: str = "speed_dependent"
+    inertia: str = "once"
+    toe_draft: str = "archimedes"
+    water_draft: str = "archimedes"
+    propeller_thrust: str = "open_water"
+    transition_traction: str = "envelope"
+    gradeability_traction: str = "envelope"
+    traction_limit: str = "on"
+
+    def __post_init__(self) -> None:
+        for name, (allowed, _) in CHOICES.items():
+            value = getattr(self, name)
+            if value not in allowed:
+                raise InputError(f"model option {name} = {value!r}: allowed {', '.join(allowed)}")
+
+    def replace(self, **changes: str) -> ModelOptions:
+        """A copy with some options changed (validated)."""
+        unknown = set(changes) - set(CHOICES)
+        if unknown:
+            raise InputError(f"unknown model option(s) {', '.join(sorted(unknown))} "
+                             f"(known: {', '.join(CHOICES)})")
+        return dataclasses.replace(self, **changes)
+
+
+CONSISTENT = ModelOptions()
+PAPER = ModelOptions(
+    transition_rolling="implemented", eq23_angle="theta", transition_density="printed",
+    waterline_length="printed", wetted_surface_beam="consistent", transom="paper", wave_resistance="frozen",
+    inertia="literal", toe_draft="fitted", water_draft="fixed", propeller_thrust="implemented",
+    transition_traction="power_hyperbola", gradeability_traction="power_hyperbola", traction_limit="off",
+)
+PRINTED = PAPER.replace(transition_rolling="printed", eq23_angle="printed", wetted_surface_beam="printed",
+                        propeller_thrust="printed")
+PRESETS: dict[str, ModelOptions] = {"consistent": CONSISTENT, "paper": PAPER, "printed": PRINTED}
+
+
+def model_options(name: str) -> ModelOptions:
+    """The preset called ``name`` (consistent, paper, printed)."""
+    try:
+        return PRESETS[name]
+    except KeyError:
+        raise InputError(f"unknown model '{name}' (allowed: {', '.join(PRESETS)})") from None

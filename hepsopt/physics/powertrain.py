@@ -1,0 +1,46 @@
+"""Motor envelope and gear mapping: constant torque to base speed, constant power above, a top speed.
+
+Floats or CasADi symbols; SI units (N*m, rad/s, W, N, m/s).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .smooth import smax, smin
+
+
+def wheel_motor_speed(speed: Any, gear_ratio: Any, wheel_radius_m: Any) -> Any:
+    """Motor angular speed (rad/s) for a vehicle speed (m/s) through the wheels."""
+    return speed * gear_ratio / wheel_radius_m
+
+
+def wheel_force_from_torque(torque_nm: Any, gear_ratio: Any, wheel_radius_m: Any, efficiency: Any) -> Any:
+    """Tractive force at the wheels (N) from motor torque: F = n_t G_l T_m / r."""
+    return efficiency * gear_ratio * torque_nm / wheel_radius_m
+
+
+def envelope_torque(omega: Any, max_torque_nm: Any, power_W: Any, eps: float = 0.0) -> Any:  # noqa: N803
+    """Largest motor torque at speed ``omega``: min(T_max, P / omega) (rad/s -> N*m)."""
+    return smin(max_torque_nm, power_W / smax(omega, 1e-3), eps)
+
+
+def envelope_wheel_force(speed: Any, vehicle: Any, power_W: Any, torque_cap: bool = True,  # noqa: N803
+                         eps: float = 0.0) -> Any:
+    """Full-envelope wheel force (N) at ``speed``: n_t min(G T_max / r, P / v).
+
+    ``torque_cap=False`` gives the pure power hyperbola n_t P / v that the paper's transition and
+    gradeability evidently used (erratum: 13.8 kN at 0.5 m/s).
+    """
+    v = smax(speed, 1e-3)
+    eta = vehicle.driveline_efficiency
+    hyperbola = eta * power_W / v
+    if not torque_cap:
+        return hyperbola
+    cap = wheel_force_from_torque(vehicle.max_torque_nm, vehicle.wheel_gear_ratio, vehicle.wheel_radius_m, eta)
+    return smin(cap, hyperbola, eps)
+
+
+def battery_power(shaft_power_W: Any, motor_efficiency: Any) -> Any:  # noqa: N803
+    """Electrical power drawn from the battery (W) for a shaft power; no regeneration credit."""
+    return smax(shaft_power_W, 0.0) / motor_efficiency

@@ -1,0 +1,98 @@
+"""Propeller thrust: the paper's K_T/K_Q ratio form, eqs (16)-(21), and a consistent open-water model.
+
+The open-water model is linear in the advance ratio J = v_a / (n D) (a linearised Wageningen
+B4-55 at P/D = 1 by default): K_T = kt0 (1 - J/J_T0), K_Q = kq0 (1 - J/J_Q0), with n in rev/s
+(eqs (16)-(17) need rev/s, not rev/min). The motor drives the propeller through the reduction
+G_w: n = omega_m / (2 pi G_w), Q = n_t G_w T_m. Floats or CasADi symbols; SI units.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import casadi as ca
+
+from .smooth import smax, smin
+
+
+def advance_speed(speed: Any, wake_fraction: Any) -> Any:
+    """Speed of advance v_a = v (1 - w) (m/s)."""
+    return speed * (1.0 - wake_fraction)
+
+
+def speed_from_torque(torque_nm: Any, speed: Any, vehicle: Any) -> Any:
+    """Propeller speed n (rev/s) at which the propeller absorbs ``torque_nm`` (N*m) at vehicle ``speed``.
+
+    Solves rho D^5 kq0 (n^2 - n v_a/(D J_Q0)) = Q in closed form (the larger root).
+    """
+    D = vehicle.propeller_diameter_m
+    rho = vehicle.water_density_kg_m3
+    b = advance_speed(speed, vehicle.wake_fraction) / (D * vehicle.kq_zero_j)
+    c = smax(torque_nm, 0.0) / (rho * D**5 * vehicle.kq0)
+    return 0.5 * (b + ca.sqrt(b**2 + 4.0 * c))
+
+
+def speed_from_power(power_W: Any, speed: Any, vehicle: Any, iterations: int = 12) -> Any:  # noqa: N803
+    """Propeller speed n (rev/s) absorbing shaft power ``power_W`` at vehicle ``speed``.
+
+    Newton's method on 2 pi rho D^5 kq0 (n^3 - b n^2) = P from an upper bound (monotone convergence).
+    """
+    D = vehicle.propeller_diameter_m
+    rho = vehicle.water_density_kg_m3
+    b = advance_speed(speed, vehicle.wake_fraction) / (D * vehicle.kq_zero_j)
+    c = smax(power_W, 0.0) / (2.0 * math.pi * rho * D**5 * vehicle.kq0)
+    n = b + c ** (1.0 / 3.0) + 1e-6
+    for _ in range(iterations):
+        n = n - (n**3 - b * n**2 - c) / (3.0 * n**2 - 2.0 * b * n)
+    return n
+
+
+def torque_from_speed(n: Any, speed: Any, vehicle: Any) -> Any:
+    """Propeller torque Q (N*m) at propeller speed ``n`` (rev/s) and vehicle ``speed`` (m/s)."""
+    D = vehicle.propeller_diameter_m
+    va = advance_speed(speed, vehicle.wake_fraction)
+    return vehicle.water_density_kg_m3 * D**5 * vehicle.kq0 * (n**2 - n * va / (D * vehicle.kq_zero_j))
+
+
+def open_water_thrust(n: Any, speed: Any, vehicle: Any) -> Any:
+    """Net thrust (N) at propeller speed ``n`` (rev/s): (1 - t) rho n^2 D^4 K_T(J)."""
+    D = vehicle.propeller_diameter_m
+    va = advance_speed(speed, vehicle.wake_fraction)
+    gross = vehicle.water_density_kg_m3 * D**4 * vehicle.kt0 * (n**2 - n * va / (D * vehicle.kt_zero_j))
+    return (1.0 - vehicle.thrust_deduction) * gross
+
+
+def open_water_envelope(speed: Any, vehicle: Any, power_W: Any, eps: float = 0.0) -> dict[str, Any]:  # noqa: N803
+    """Full-envelope propeller operation: the fastest propeller speed the motor allows.
+
+    Limited by the torque cap, the power cap and the motor's top speed; returns the propeller speed
+    ``n`` (rev/s), net ``thrust`` (N), motor ``torque`` (N*m), motor ``omega`` (rad/s) and ``shaft_power`` (W).
+    """
+    eta, gw = vehicle.driveline_efficiency, vehicle.propeller_gear_ratio
+    n_torque = speed_from_torque(eta * gw * vehicle.max_torque_nm, speed, vehicle)
+    n_power = speed_from_power(eta * power_W, speed, vehicle)
+    n_max = vehicle.max_speed_rad_s / (2.0 * math.pi * gw)
+    n = smin(smin(n_torque, n_power, eps), n_max, eps)
+    omega = 2.0 * math.pi * gw * n
+    torque = torque_from_speed(n, speed, vehicle) / (eta * gw)
+    return {"n": n, "thrust": open_water_thrust(n, speed, vehicle), "torque": torque, "omega": omega,
+            "shaft_power": torque * omega}
+
+
+def ratio_thrust(speed: Any, vehicle: Any, power_W: Any, factor: Any, eps: float = 0.0) -> dict[str, Any]:  # noqa: N803
+    """Thrust of eqs (19)-(20): ``factor`` x min(G_w T_max / D, P / v) (N).
+
+    As printed, ``factor = n_g K_T/K_Q`` (about 6, so thrust power exceeds shaft power 5-6 fold);
+    as evidently implemented, an effective factor below one (a propulsive efficiency).
+    """
+    v = smax(speed, 1e-3)
+    cap = vehicle.propeller_gear_ratio * vehicle.max_torque_nm / vehicle.propeller_diameter_m
+    thrust = factor * smin(cap, power_W / v, eps)
+    return {"thrust": thrust, "shaft_power": smin(vehicle.max_torque_nm * v * vehicle.propeller_gear_ratio
+                                                  / vehicle.propeller_diameter_m, power_W, eps)}
+
+
+def printed_ratio_factor(vehicle: Any) -> Any:
+    """n_g K_T / K_Q of eq (20) as printed, with K_T/K_Q of the propeller at J = 0."""
+    return vehicle.driveline_efficiency * vehicle.kt0 / vehicle.kq0

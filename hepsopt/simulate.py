@@ -1,0 +1,200 @@
+"""Forward simulation of a phase with an adaptive integrator and events.
+
+The phase models of :mod:`hepsopt.phases` are turned once into CasADi Functions of the state
+``x = [s, v, E_batt, W_prop]`` (m, m/s, J, J), the propulsion ``u = [F_wheel, thrust, P_shaft]``
+(N, N, W) and the parameters ``p = [vehicle fields..., angle_rad]``, then integrated by scipy's
+adaptive Runge-Kutta (DOP853) with events: a distance reached, a speed reached, a stall.
+The control law is the full motor envelope (the paper's) unless a control function is given.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import phases
+from .errors import InputError
+from .physics.options import ModelOptions
+from .physics.smooth import smax
+from .vehicle import NAMES, Vehicle
+
+STATE_NAMES = ("s", "v", "E_batt", "W_prop")
+CONTROL_NAMES = ("F_wheel", "thrust", "P_shaft")
+
+
+@dataclass
+class Trajectory:
+    """A simulated phase: time series of the states and of every named output (SI units)."""
+
+    phase: str
+    t: np.ndarray
+    states: dict[str, np.ndarray]
+    outputs: dict[str, np.ndarray]
+    status: str
+    events: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def s(self) -> np.ndarray:
+        """Distance along the path (m)."""
+        return self.states["s"]
+
+    @property
+    def v(self) -> np.ndarray:
+        """Speed (m/s)."""
+        return self.states["v"]
+
+    def time_at_speed(self, speed: float) -> float:
+        """First time (s) the speed reaches ``speed`` (m/s), NaN if never."""
+        return _first_crossing(self.t, self.v, speed)
+
+    def value_at(self, name: str, t: float) -> float:
+        """Any state or output interpolated at time ``t`` (s)."""
+        series = self.states.get(name, self.outputs.get(name))
+        return float(np.interp(t, self.t, series))
+
+
+def _first_crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
+    idx = np.nonzero(y >= level)[0]
+    if idx.size == 0:
+        return float("nan")
+    i = int(idx[0])
+    if i == 0:
+        return float(t[0])
+    return float(t[i - 1] + (level - y[i - 1]) * (t[i] - t[i - 1]) / (y[i] - y[i - 1]))
+
+
+def _forces(phase: str, s: Any, v: Any, u: Any, veh: Any, angle: Any, options: ModelOptions) -> dict[str, Any]:
+    if phase == "land":
+        return phases.land_forces(v, u[0], veh, angle, options)
+    if phase == "water":
+        return phases.water_forces(v, u[1], veh, options)
+    if phase == "transition":
+        return phases.transition_forces(s, v, u[0], u[1], veh, angle, options)
+    raise InputError(f"unknown phase '{phase}' (allowed: {', '.join(phases.PHASES)})")
+
+
+def _envelope(phase: str, s: Any, v: Any, veh: Any, angle: Any, options: ModelOptions) -> list[Any]:
+    eta = veh.driveline_efficiency
+    if phase == "water":
+        env = phases.water_envelope(v, veh, options)
+        return [0.0, env["thrust"], env["shaft_power"]]
+    if phase == "land":
+        force = phases.land_envelope(v, veh, angle, options)
+    else:
+        force = phases.transition_envelope(s, v, veh, angle, options)
+    return [force, 0.0, force * smax(v, 0.0) / eta]
+
+
+@functools.lru_cache(maxsize=64)
+def phase_functions(phase: str, options: ModelOptions
+                    ) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function, tuple[str, ...]]:
+    """CasADi Functions of one phase, and the output names.
+
+    ``rhs(x, u, p) -> (xdot, outputs)``, ``envelope(x, p) -> u``, ``xdot(x, u, p)`` (the
+    derivative only, cheap) and ``closed(x, p) -> xdot`` under the envelope law.
+    """
+    x = ca.SX.sym("x", len(STATE_NAMES))
+    u = ca.SX.sym("u", len(CONTROL_NAMES))
+    p = ca.SX.sym("p", len(NAMES) + 1)
+    veh = Vehicle.from_vector(p)
+    angle = p[len(NAMES)]
+    out = _forces(phase, x[0], x[1], u, veh, angle, options)
+    names = tuple(sorted(k for k, val in out.items() if not isinstance(val, str)))
+    p_batt = smax(u[2], 0.0) / veh.motor_efficiency
+    xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1])
+    rhs = ca.Function(f"{phase}_rhs", [x, u, p], [xdot, ca.vertcat(*[out[k] for k in names])])
+    u_env = ca.vertcat(*_envelope(phase, x[0], x[1], veh, angle, options))
+    env = ca.Function(f"{phase}_envelope", [x, p], [u_env])
+    xdot_f = ca.Function(f"{phase}_xdot", [x, u, p], [xdot])
+    closed = ca.Function(f"{phase}_closed", [x, p], [ca.substitute(xdot, u, u_env)])
+    return rhs, env, xdot_f, closed, names
+
+
+def parameter_vector(vehicle: Vehicle, angle_rad: float) -> np.ndarray:
+    """The simulator's parameter vector for a vehicle and a road/slipway angle (rad)."""
+    return np.array([*vehicle.to_vector(), float(angle_rad)])
+
+
+def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: float = 0.0, s0: float = 0.0,
+             v0: float = 0.0, t_end: float = 60.0, s_end: float | None = None, v_target: float | None = None,
+             control: Callable[[float, np.ndarray], np.ndarray] | None = None, n_out: int = 600,
+             rtol: float = 1e-9, atol: float = 1e-10, stall_speed: float = 1e-3,
+             max_step: float = np.inf) -> Trajectory:
+    """Integrate one phase from (s0, v0) until ``s_end``, ``v_target``, a stall or ``t_end``.
+
+    ``control(t, x) -> [F_wheel, thrust, P_shaft]`` replaces the envelope law (used to replay an
+    optimal solution). Returns a :class:`Trajectory` sampled at ``n_out`` points plus the end,
+    with ``status`` one of ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events``
+    (``t_emerged`` when the hull leaves the water on a slipway).
+    """
+    rhs, env, xdot_f, closed, names = phase_functions(phase, options)
+    p = parameter_vector(vehicle, angle_rad)
+
+    def law(t: float, x: np.ndarray) -> np.ndarray:
+        if control is not None:
+            return np.asarray(control(t, x), dtype=float)
+        return np.asarray(env(x, p)).ravel()
+
+    def f(t: float, x: np.ndarray) -> np.ndarray:
+        if control is None:
+            return np.asarray(closed(x, p)).ravel()
+        return np.asarray(xdot_f(x, law(t, x), p)).ravel()
+
+    events: list[Callable[..., float]] = []
+    labels: list[str] = []
+
+    def stall(t: float, x: np.ndarray) -> float:
+        return x[1] - stall_speed
+    stall.terminal, stall.direction = True, -1  # type: ignore[attr-defined]
+    events.append(stall)
+    labels.append("stalled")
+    if s_end is not None:
+        def reach_s(t: float, x: np.ndarray) -> float:
+            return x[0] - s_end
+        reach_s.terminal, reach_s.direction = True, 1  # type: ignore[attr-defined]
+        events.append(reach_s)
+        labels.append("distance")
+    if v_target is not None:
+        def reach_v(t: float, x: np.ndarray) -> float:
+            return x[1] - v_target
+        reach_v.terminal, reach_v.direction = True, 1  # type: ignore[attr-defined]
+        events.append(reach_v)
+        labels.append("target_speed")
+    if phase == "transition":
+        d_index = names.index("draft")
+
+        def emerged(t: float, x: np.ndarray) -> float:
+            return float(np.asarray(rhs(x, law(t, x), p)[1])[d_index, 0]) - 1e-9
+        emerged.terminal, emerged.direction = False, -1  # type: ignore[attr-defined]
+        events.append(emerged)
+        labels.append("t_emerged")
+
+    x0 = np.array([s0, v0, 0.0, 0.0])
+    sol = solve_ivp(f, (0.0, t_end), x0, method="DOP853", rtol=rtol, atol=atol, events=events,
+                    dense_output=True, max_step=max_step)
+    if sol.status < 0:
+        raise RuntimeError(f"integration of the {phase} phase failed: {sol.message}")
+    status = "time"
+    found: dict[str, float] = {}
+    for label, times in zip(labels, sol.t_events, strict=True):
+        if len(times):
+            found[label] = float(times[0])
+            if label != "t_emerged" and sol.status == 1 and np.isclose(times[0], sol.t[-1]):
+                status = label
+    t_final = float(sol.t[-1])
+    t = np.unique(np.concatenate([np.linspace(0.0, t_final, n_out), sol.t]))
+    xs = sol.sol(t)
+    xs[:, -1] = sol.y[:, -1]
+    if control is None:
+        us = np.asarray(env.map(t.size)(xs, np.tile(p[:, None], t.size)))
+    else:
+        us = np.column_stack([law(ti, xs[:, i]) for i, ti in enumerate(t)])
+    outs = np.asarray(rhs.map(t.size)(xs, us, np.tile(p[:, None], t.size))[1])
+    return Trajectory(phase=phase, t=t, states={n: xs[i] for i, n in enumerate(STATE_NAMES)},
+                      outputs={n: outs[i] for i, n in enumerate(names)}, status=status, events=found)
