@@ -52,7 +52,8 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         ((0.8, 1.0), (0.3, 1.0), (-1.0, 1.5), (-0.5, 2.0), (0.9, 1.3)),
         lambda v, o: paper.replay_transition(v, o, rtol=1e-8), _transition_targets(),
         (("transition.t_end.m860.theta20", "the 6.4 s claim: even a constant 0.5 m/s crosses 2.391 m in 4.8 s"),),
-        (("table6", 1.5), ("table2", 1.5)),
+        # weights ~ 1 / tolerance: Table 2 within 10 % a cell, Table 6 within 6 %, Tables 3-5 within 3 %
+        (("table2", 1.10), ("table6", 1.67), ("table3", 3.33), ("table4", 3.33), ("table5", 3.33)),
     ),
     CalibrationGroup(
         "land", ("peak_power_kw", "max_torque_nm", "rolling_coefficient", "drag_area_m2"),
@@ -70,7 +71,7 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         + tuple(f"water.t_top.{paper._mkey(m)}" for m in paper.MASSES_KG)
         + ("water.t_0_6.m860", "water.t_0_6.m665"),
         (("water.d_top.m860", "43 m in 11 s needs more than the 26.6 m possible at <= 8.7 km/h"),),
-        (("water.v_top", 3.0),),
+        (("water.v_top", 10.0),),
     ),
 )
 

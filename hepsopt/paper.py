@@ -53,9 +53,10 @@ def _tkey(theta: float) -> str:
 
 #: The numbers of the text of sections 3.1-3.3 and the conclusion: quantity -> (unit, value, note)
 TEXT_NUMBERS: dict[str, tuple[str, float, str]] = {
-    **{f"land.t_0_60.{_mkey(m)}": ("s", t, "time 0-60 km/h (sec. 3.1)") for m, t in zip(MASSES_KG, (20, 22, 25, 28), strict=False)},
+    **{f"land.t_0_60.{_mkey(m)}": ("s", t, "time 0-60 km/h (sec. 3.1)")
+       for m, t in zip(MASSES_KG, (20, 22, 25, 28), strict=True)},
     **{f"land.t_0_15.{_mkey(m)}": ("s", t, "time 0-15 km/h (sec. 3.1)")
-       for m, t in zip(MASSES_KG, (1.8, 2.0, 2.5, 2.8), strict=False)},
+       for m, t in zip(MASSES_KG, (1.8, 2.0, 2.5, 2.8), strict=True)},
     "land.d_0_60.m860": ("m", 350.0, "distance 0-60 km/h, full load (sec. 3.1)"),
     "land.d_0_60.m665": ("m", 400.0, "'nearly 400 m' at 25 % load (sec. 3.1)"),
     "land.a_peak.m860": ("m/s2", 1.52, "peak acceleration, full load (Fig 10)"),
@@ -67,7 +68,7 @@ TEXT_NUMBERS: dict[str, tuple[str, float, str]] = {
     "land.v_grade100.m665": ("km/h", 6.2, "top speed on a 100 % grade, 25 % load (Fig 11)"),
     **{f"water.v_top.{_mkey(m)}": ("km/h", 8.7, "water top speed (sec. 3.2)") for m in MASSES_KG},
     **{f"water.t_top.{_mkey(m)}": ("s", t, "time to the water top speed (sec. 3.2)")
-       for m, t in zip(MASSES_KG, (6, 7, 8, 11), strict=False)},
+       for m, t in zip(MASSES_KG, (6, 7, 8, 11), strict=True)},
     "water.d_top.m860": ("m", 43.0, "distance to the water top speed, full load (sec. 3.2)"),
     "water.t_0_6.m860": ("s", 3.0, "time to 6 km/h in water, full load ('2-3 s')"),
     "water.t_0_6.m665": ("s", 2.0, "time to 6 km/h in water, 25 % load ('2-3 s')"),
@@ -189,7 +190,7 @@ def replay_gradeability(vehicle: Vehicle, options: ModelOptions,
                         masses: tuple[float, ...] = MASSES_KG) -> ReplayResult:
     """Fig 11: largest grade (%) against speed at four loads, and top speeds on given grades."""
     res = ReplayResult()
-    speeds = np.linspace(1.0, 70.0, 70) * KMH
+    speeds = np.linspace(2.0, 70.0, 69) * KMH
     for m in masses:
         veh = vehicle.replace(mass_kg=float(m))
         grades = np.array([100.0 * math.tan(max_grade(veh, options, v)) for v in speeds])

@@ -54,7 +54,7 @@ def plot_gradeability(res: ReplayResult, out: Path) -> list[Path]:
         if curve is not None:
             ax.plot(curve[0], curve[1], label=_mass_label(m))
     ax.set(xlabel="speed (km/h)", ylabel="gradeability (%)", title="Fig 11: gradeability on land")
-    ax.set_ylim(bottom=0)
+    ax.set_ylim(0, 120)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return [_save(fig, out / "fig11_gradeability.png")]

@@ -1,0 +1,38 @@
+"""Calibration recovers known parameters from numbers simulated with them."""
+
+import pytest
+
+from hepsopt import paper
+from hepsopt.calibrate import CalibrationGroup, fit_group
+from hepsopt.physics.options import PAPER
+
+
+def test_calibration_recovers_known_transition_parameters(vehicle):
+    truth = vehicle.replace(driveline_efficiency=0.93, paper_toe_draft_m=0.64)
+
+    def run(v, o):
+        return paper.replay_transition(v, o, masses=(665.0, 860.0), angles_deg=(10.0, 20.0), rtol=1e-10)
+
+    targets = tuple(q for q in run(truth, PAPER).numbers if q.split(".")[0] in ("table2", "table3", "table6"))
+    reference = run(truth, PAPER).numbers
+    group = CalibrationGroup("test", ("driveline_efficiency", "paper_toe_draft_m"), ((0.8, 1.0), (0.4, 0.9)),
+                             run, targets)
+    start = vehicle.replace(driveline_efficiency=0.88, paper_toe_draft_m=0.75)
+    fitted, fit = fit_group(group, start, PAPER, reference=reference)
+    assert fitted.driveline_efficiency == pytest.approx(0.93, rel=1e-4)
+    assert fitted.paper_toe_draft_m == pytest.approx(0.64, rel=1e-4)
+    assert fit.rms_rel_error < 1e-5
+
+
+def test_calibration_recovers_land_parameters(vehicle):
+    truth = vehicle.replace(peak_power_kw=11.0, drag_area_m2=1.4)
+
+    def run(v, o):
+        return paper.replay_land(v, o, masses=(860.0,))
+
+    targets = ("land.t_0_60.m860", "land.v_top.m860", "land.d_0_60.m860")
+    reference = run(truth, PAPER).numbers
+    group = CalibrationGroup("land-test", ("peak_power_kw", "drag_area_m2"), ((8.0, 14.0), (0.8, 2.5)), run, targets)
+    fitted, _ = fit_group(group, vehicle, PAPER, reference=reference)
+    assert fitted.peak_power_kw == pytest.approx(11.0, rel=1e-3)
+    assert fitted.drag_area_m2 == pytest.approx(1.4, rel=1e-3)

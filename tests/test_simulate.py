@@ -1,0 +1,75 @@
+"""The simulator against closed forms and against energy conservation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hepsopt.physics.options import CONSISTENT
+from hepsopt.simulate import simulate
+
+DEG = math.pi / 180
+
+
+def _trapz(y, x):
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def test_constant_force_land_run_matches_tanh_solution(vehicle):
+    # below base speed the wheel force is the torque cap: dv/dt = (A - c v^2)/M, v = sqrt(A/c) tanh(t sqrt(A c)/M)
+    force = (vehicle.driveline_efficiency * vehicle.wheel_gear_ratio * vehicle.max_torque_nm / vehicle.wheel_radius_m)
+    tr = simulate("land", vehicle, CONSISTENT, t_end=1.5)
+    base_speed = vehicle.driveline_efficiency * vehicle.peak_power_W / force
+    assert tr.v[-1] < base_speed
+    a_net = force - vehicle.rolling_coefficient * vehicle.weight_N
+    c = 0.5 * vehicle.air_density_kg_m3 * vehicle.drag_area_m2
+    m_eff = vehicle.rotating_mass_factor * vehicle.mass_kg
+    exact = math.sqrt(a_net / c) * np.tanh(tr.t * math.sqrt(a_net * c) / m_eff)
+    assert np.max(np.abs(tr.v - exact)) < 1e-8
+
+
+@pytest.mark.parametrize("grade_deg", [0.0, 8.0])
+def test_land_energy_bookkeeping(vehicle, grade_deg):
+    """Work done by traction = kinetic (with rotating masses) + potential energy gained + dissipated."""
+    tr = simulate("land", vehicle, CONSISTENT, angle_rad=grade_deg * DEG, t_end=25.0, n_out=6000)
+    work = tr.states["W_prop"][-1]
+    kinetic = 0.5 * vehicle.rotating_mass_factor * vehicle.mass_kg * tr.v[-1] ** 2
+    potential = vehicle.weight_N * math.sin(grade_deg * DEG) * tr.s[-1]
+    dissipated = _trapz(tr.outputs["P_dissipated"], tr.t)
+    assert work == pytest.approx(kinetic + potential + dissipated, rel=1e-6)
+
+
+def test_transition_energy_bookkeeping(vehicle):
+    """On the slipway the potential term is the work against (G - B) sin(theta)."""
+    theta = 10 * DEG
+    tr = simulate("transition", vehicle, CONSISTENT, angle_rad=theta, v0=0.5, s_end=2.391, t_end=30.0, n_out=8000)
+    assert tr.status == "distance"
+    work = tr.states["W_prop"][-1]
+    kinetic = 0.5 * vehicle.rotating_mass_factor * vehicle.mass_kg * (tr.v[-1] ** 2 - 0.5**2)
+    potential = _trapz(tr.outputs["P_grade"], tr.t)
+    dissipated = _trapz(tr.outputs["P_dissipated"], tr.t)
+    assert work == pytest.approx(kinetic + potential + dissipated, rel=1e-5)
+    # with the hull out of the water the potential term is m g sin(theta) per metre
+    assert tr.events["t_emerged"] < tr.t[-1]
+
+
+def test_events_distance_speed_and_stall(vehicle):
+    tr = simulate("land", vehicle, CONSISTENT, s_end=100.0, t_end=100.0)
+    assert tr.status == "distance" and tr.s[-1] == pytest.approx(100.0, abs=1e-8)
+    tr = simulate("land", vehicle, CONSISTENT, v_target=10.0, t_end=100.0)
+    assert tr.status == "target_speed" and tr.v[-1] == pytest.approx(10.0, abs=1e-8)
+    # consistent model: 860 kg cannot climb 20 deg with the ~1650 N wheel-force cap (REPRODUCTION.md sec. 4)
+    tr = simulate("transition", vehicle, CONSISTENT, angle_rad=20 * DEG, v0=0.5, s_end=2.391, t_end=30.0)
+    assert tr.status == "stalled" and 0.3 < tr.s[-1] < 2.391
+    grade_force = vehicle.weight_N * (math.sin(20 * DEG) + vehicle.slipway_rolling_coefficient * math.cos(20 * DEG))
+    assert tr.outputs["F_wheel"].max() < grade_force
+
+
+def test_replaying_a_control_function_equals_the_envelope(vehicle):
+    env = simulate("land", vehicle, CONSISTENT, t_end=10.0)
+    from hepsopt.simulate import parameter_vector, phase_functions
+
+    _, env_f, _, _, _ = phase_functions("land", CONSISTENT)
+    p = parameter_vector(vehicle, 0.0)
+    again = simulate("land", vehicle, CONSISTENT, t_end=10.0, control=lambda t, x: np.asarray(env_f(x, p)).ravel())
+    assert again.v[-1] == pytest.approx(env.v[-1], rel=1e-8)
