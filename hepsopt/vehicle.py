@@ -72,7 +72,7 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
         ("wheel_gear_ratio", "driveline", "-", 1.0, 40.0, "assumed: single reduction of a small EV",
          "motor-to-wheel reduction G_l"),
         ("wheel_radius_m", "driveline", "m", 0.15, 0.8, "assumed: 14-15 inch wheel", "dynamic wheel radius r"),
-        ("driveline_efficiency", "driveline", "-", 0.5, 1.0, "calibrated (Tables 2-6: P = 6.9 kW)",
+        ("driveline_efficiency", "driveline", "-", 0.5, 1.0, "calibrated (Tables 2-6: wheel power of the transition)",
          "shaft-to-wheel (and shaft-to-propeller) efficiency n_t"),
         ("propeller_gear_ratio", "driveline", "-", 0.2, 10.0, "calibrated (water acceleration)",
          "motor-to-propeller reduction G_w"),
