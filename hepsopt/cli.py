@@ -55,6 +55,24 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_solve(args: argparse.Namespace) -> int:
+    from .api import solve_problem
+    from .plots import plot_solution
+    from .solution_report import format_summary, write_solution
+
+    problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle,
+                                                    values=_parse_sets(args.set), model=args.model)
+    out = _out_dir(args, "solve", problem.name)
+    paths = write_solution(result, problem, vehicle, model, out)
+    paths += plot_solution(result.outputs, problem.phases, out, problem.name)
+    for ps in result.passes:
+        print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}, "
+              f"{ps.iterations} iterations ({ps.status}), build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
+    print(format_summary(result, problem))
+    print(f"wrote {out}/solution.json, trajectory.csv and {len(paths) - 2} figures")
+    return 0
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from .calibrate import GROUPS, calibrate, write_vehicle
     from .vehicle import load_vehicle
@@ -114,6 +132,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="paper as implemented (default), every erratum fixed, or as printed")
     common(p)
     p.set_defaults(func=cmd_replay)
+
+    p = sub.add_parser("solve", help="solve an optimal egress problem (problems/NAME.toml or a path)")
+    p.add_argument("problem", help="problem name (min_time_egress, min_energy_egress, paper_transition) or TOML path")
+    p.add_argument("--model", default=None, choices=["consistent", "paper", "printed"],
+                   help="model options (default: the problem file's, normally consistent)")
+    p.add_argument("--vehicle", help="vehicle TOML (default: the problem's)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="override a vehicle or problem parameter by its TOML name, e.g. slipway_angle_deg=12")
+    p.add_argument("--out", help="output folder (default results/solve/<problem>/)")
+    p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("calibrate", help="fit the parameters the paper does not print")
     p.add_argument("--group", action="append", help="fit only this group (transition, land, water)")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -113,3 +114,95 @@ def plot_transition(res: ReplayResult, out: Path) -> list[Path]:
 
 PLOTTERS = {"land": plot_land, "gradeability": plot_gradeability, "water": plot_water,
             "transition": plot_transition}
+
+
+# --- optimal solutions --------------------------------------------------------------------------
+_PHASE_COLOURS = {"water": "tab:blue", "transition": "tab:orange", "land": "tab:green"}
+
+
+def _each(outputs: list[dict], phase_names: tuple[str, ...]):  # noqa: ANN202
+    for name, o in zip(phase_names, outputs, strict=True):
+        yield name, o, _PHASE_COLOURS.get(name, "k")
+
+
+def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
+    """Figures of an optimal solution: motion, motor envelope, traction, draft/buoyancy, resistances."""
+    paths = []
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7))
+    for name, o, c in _each(outputs, phase_names):
+        axes[0, 0].plot(o["t"], 3.6 * o["v"], color=c, label=name)
+        axes[0, 1].plot(o["t"], o["s"], color=c, label=name)
+        axes[1, 0].plot(o["s"], 3.6 * o["v"], color=c, label=name)
+        axes[1, 1].plot(o["s"], o["t"], color=c, label=name)
+    for ax, xl, yl in ((axes[0, 0], "t (s)", "speed (km/h)"), (axes[0, 1], "t (s)", "s (m)"),
+                       (axes[1, 0], "s (m)", "speed (km/h)"), (axes[1, 1], "s (m)", "t (s)")):
+        ax.set_xlabel(xl)
+        ax.set_ylabel(yl)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend()
+    fig.suptitle(f"{title}: speed and position (s = 0 at the slipway toe)")
+    paths.append(_save(fig, out / "motion.png"))
+
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4.2))
+    for name, o, c in _each(outputs, phase_names):
+        a1.plot(o["t"], o["T_wheel"], color=c, label=f"{name}: to wheels")
+        a1.plot(o["t"], o["T_prop"], color=c, ls="--", label=f"{name}: to propeller")
+        a1.plot(o["t"], o["T_max"], color="k", lw=0.8)
+        a2.plot(o["t"], o["P_shaft"] / 1e3, color=c, label=name)
+        a2.plot(o["t"], o["P_max"] / 1e3, color="k", lw=0.8)
+        omega = o["omega_prop"] if name == "water" else o["omega_wheel"]
+        a3.plot(omega * 60 / (2 * 3.141592653589793), o["T_motor"], color=c, label=name)
+    t_max, p_max = float(outputs[0]["T_max"][0]), float(outputs[0]["P_max"][0])
+    w = np.linspace(1.0, max(float(np.max(o["omega_wheel"])) for o in outputs) * 1.3 + 50.0, 200)
+    a3.plot(w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w), "k", lw=1.0, label="envelope min(T_max, P_max/w)")
+    a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
+    a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
+    a3.set(xlabel="motor speed (rpm)", ylabel="total motor torque (N*m)", title="torque-speed plane")
+    for ax in (a1, a2, a3):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{title}: motor against its envelope")
+    paths.append(_save(fig, out / "motor_envelope.png"))
+
+    fig, ax = plt.subplots(figsize=(7, 4.4))
+    for name, o, c in _each(outputs, phase_names):
+        if "F_traction_max" in o:
+            ax.plot(o["s"], o["F_wheel"], color=c, label=f"{name}: wheel force")
+            ax.plot(o["s"], o["F_traction_max"], color=c, ls="--", label=f"{name}: mu*N_rear")
+        if name != "land":
+            ax.plot(o["s"], o["thrust_net"], color=c, ls=":", label=f"{name}: net thrust")
+    ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: wheel force against the traction limit")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    paths.append(_save(fig, out / "traction.png"))
+
+    trans = [(n, o, c) for n, o, c in _each(outputs, phase_names) if n == "transition"]
+    if trans:
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+        for _, o, c in trans:
+            a1.plot(o["s"], o["draft"], color=c, label="stern draft d(s)")
+            a1.plot(o["s"], o["immersion"] * float(np.max(o["draft"])), color=c, ls=":",
+                    label="propeller immersion (x d_max)")
+            a2.plot(o["s"], o["buoyancy"], color=c, label="buoyancy")
+            a2.plot(o["s"], o["N_rear"], color="tab:red", label="N_rear (driven axle)")
+            a2.plot(o["s"], o["N_front"], color="tab:purple", label="N_front")
+        a1.set(xlabel="s (m)", ylabel="m", title="draft on the slipway")
+        a2.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
+        for ax in (a1, a2):
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+        fig.suptitle(f"{title}: the hull leaving the water")
+        paths.append(_save(fig, out / "draft_buoyancy.png"))
+
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    styles = {"R_F": "-", "R_W": "--", "R_TR": "-.", "R_A": ":", "F_f": "-", "F_i": "--", "F_w": ":"}
+    for name, o, c in _each(outputs, phase_names):
+        for comp, ls in styles.items():
+            if comp in o:
+                lw = 2.0 if comp.startswith("F") else 1.0
+                ax.plot(o["s"], o[comp], color=c, ls=ls, lw=lw, label=f"{name}: {comp}")
+    ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: resistance components (thin: hydrodynamic)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    paths.append(_save(fig, out / "resistance.png"))
+    return paths

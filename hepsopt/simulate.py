@@ -69,13 +69,14 @@ def _first_crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
     return float(t[i - 1] + (level - y[i - 1]) * (t[i] - t[i - 1]) / (y[i] - y[i - 1]))
 
 
-def _forces(phase: str, s: Any, v: Any, u: Any, veh: Any, angle: Any, options: ModelOptions) -> dict[str, Any]:
+def _forces(phase: str, s: Any, v: Any, u: Any, veh: Any, angle: Any, options: ModelOptions,
+            eps: float = 0.0) -> dict[str, Any]:
     if phase == "land":
         return phases.land_forces(v, u[0], veh, angle, options)
     if phase == "water":
         return phases.water_forces(v, u[1], veh, options)
     if phase == "transition":
-        return phases.transition_forces(s, v, u[0], u[1], veh, angle, options)
+        return phases.transition_forces(s, v, u[0], u[1], veh, angle, options, eps)
     raise InputError(f"unknown phase '{phase}' (allowed: {', '.join(phases.PHASES)})")
 
 
@@ -92,21 +93,23 @@ def _envelope(phase: str, s: Any, v: Any, veh: Any, angle: Any, options: ModelOp
 
 
 @functools.lru_cache(maxsize=64)
-def phase_functions(phase: str, options: ModelOptions
+def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
                     ) -> tuple[ca.Function, ca.Function, ca.Function, ca.Function, tuple[str, ...]]:
     """CasADi Functions of one phase, and the output names.
 
     ``rhs(x, u, p) -> (xdot, outputs)``, ``envelope(x, p) -> u``, ``xdot(x, u, p)`` (the
-    derivative only, cheap) and ``closed(x, p) -> xdot`` under the envelope law.
+    derivative only, cheap) and ``closed(x, p) -> xdot`` under the envelope law. ``eps`` smooths the
+    max() of the draft (m), of the load on the wheels (N) and of the battery power (W): 0 (exact) for
+    simulation; the optimiser uses a small value and replays with the same.
     """
     x = ca.SX.sym("x", len(STATE_NAMES))
     u = ca.SX.sym("u", len(CONTROL_NAMES))
     p = ca.SX.sym("p", len(NAMES) + 1)
     veh = Vehicle.from_vector(p)
     angle = p[len(NAMES)]
-    out = _forces(phase, x[0], x[1], u, veh, angle, options)
+    out = _forces(phase, x[0], x[1], u, veh, angle, options, eps)
     names = tuple(sorted(k for k, val in out.items() if not isinstance(val, str)))
-    p_batt = smax(u[2], 0.0) / veh.motor_efficiency
+    p_batt = smax(u[2], 0.0, eps) / veh.motor_efficiency
     xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1])
     rhs = ca.Function(f"{phase}_rhs", [x, u, p], [xdot, ca.vertcat(*[out[k] for k in names])])
     u_env = ca.vertcat(*_envelope(phase, x[0], x[1], veh, angle, options))
@@ -125,15 +128,16 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
              v0: float = 0.0, t_end: float = 60.0, s_end: float | None = None, v_target: float | None = None,
              control: Callable[[float, np.ndarray], np.ndarray] | None = None, n_out: int = 600,
              rtol: float = 1e-9, atol: float = 1e-10, stall_speed: float = 1e-3,
-             max_step: float = np.inf) -> Trajectory:
+             max_step: float = np.inf, eps: float = 0.0) -> Trajectory:
     """Integrate one phase from (s0, v0) until ``s_end``, ``v_target``, a stall or ``t_end``.
 
     ``control(t, x) -> [F_wheel, thrust, P_shaft]`` replaces the envelope law (used to replay an
-    optimal solution). Returns a :class:`Trajectory` sampled at ``n_out`` points plus the end,
+    optimal solution; ``eps`` is then the optimiser's smoothing). Returns a :class:`Trajectory` sampled
+    at ``n_out`` points plus the end,
     with ``status`` one of ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events``
     (``t_emerged`` when the hull leaves the water on a slipway).
     """
-    rhs, env, xdot_f, closed, names = phase_functions(phase, options)
+    rhs, env, xdot_f, closed, names = phase_functions(phase, options, eps)
     p = parameter_vector(vehicle, angle_rad)
 
     def law(t: float, x: np.ndarray) -> np.ndarray:

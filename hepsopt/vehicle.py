@@ -123,8 +123,8 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
         ("kq_zero_j", "propeller", "-", 0.3, 2.5, "assumed: B4-55, P/D = 1", "advance ratio where K_Q = 0"),
         ("wake_fraction", "propeller", "-", 0.0, 0.5, "assumed: typical small craft", "Taylor wake fraction w"),
         ("thrust_deduction", "propeller", "-", 0.0, 0.5, "assumed: typical small craft", "thrust deduction t"),
-        ("propeller_depth_m", "propeller", "m", 0.0, 2.0, "assumed: tip 0.15 m below the keel line",
-         "draft below which the propeller is out of the water on the slipway"),
+        ("propeller_depth_m", "propeller", "m", 0.0, 2.0, "assumed: propeller in a tunnel just above the keel line",
+         "stern draft on the slipway below which the propeller is out of the water (full thrust one diameter above)"),
         # --- the paper's implementation (identified by calibration) ----------------------------
         ("paper_toe_draft_m", "paper", "m", 0.1, 2.0, "calibrated (Table 3; text: 0.685 m)",
          "draft at the slipway toe the paper used, at 860 kg and 20 deg"),

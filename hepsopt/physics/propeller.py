@@ -21,15 +21,16 @@ def advance_speed(speed: Any, wake_fraction: Any) -> Any:
     return speed * (1.0 - wake_fraction)
 
 
-def speed_from_torque(torque_nm: Any, speed: Any, vehicle: Any) -> Any:
+def speed_from_torque(torque_nm: Any, speed: Any, vehicle: Any, eps: float = 0.0) -> Any:
     """Propeller speed n (rev/s) at which the propeller absorbs ``torque_nm`` (N*m) at vehicle ``speed``.
 
-    Solves rho D^5 kq0 (n^2 - n v_a/(D J_Q0)) = Q in closed form (the larger root).
+    Solves rho D^5 kq0 (n^2 - n v_a/(D J_Q0)) = Q in closed form (the larger root); ``eps`` (N*m)
+    smooths max(Q, 0) so that n is differentiable at zero torque and speed (an NLP needs it).
     """
     D = vehicle.propeller_diameter_m
     rho = vehicle.water_density_kg_m3
     b = advance_speed(speed, vehicle.wake_fraction) / (D * vehicle.kq_zero_j)
-    c = smax(torque_nm, 0.0) / (rho * D**5 * vehicle.kq0)
+    c = smax(torque_nm, 0.0, eps) / (rho * D**5 * vehicle.kq0)
     return 0.5 * (b + ca.sqrt(b**2 + 4.0 * c))
 
 
@@ -78,6 +79,17 @@ def open_water_envelope(speed: Any, vehicle: Any, power_W: Any, eps: float = 0.0
     torque = torque_from_speed(n, speed, vehicle) / (eta * gw)
     return {"n": n, "thrust": open_water_thrust(n, speed, vehicle), "torque": torque, "omega": omega,
             "shaft_power": torque * omega}
+
+
+def immersion_fraction(stern_draft_m: Any, vehicle: Any, eps: float = 0.0) -> Any:
+    """Share of the open-water thrust left as the hull leaves the water on a slipway (0 to 1).
+
+    Linear in the stern draft d: 0 at d <= ``propeller_depth_m`` (the propeller is out of the water),
+    1 once d exceeds it by a propeller diameter; ``eps`` smooths both corners. The torque the
+    propeller absorbs is taken as in open water (a ventilating propeller wastes it: conservative).
+    """
+    share = (stern_draft_m - vehicle.propeller_depth_m) / vehicle.propeller_diameter_m
+    return smin(smax(share, 0.0, eps), 1.0, eps)
 
 
 def ratio_thrust(speed: Any, vehicle: Any, power_W: Any, factor: Any, eps: float = 0.0) -> dict[str, Any]:  # noqa: N803

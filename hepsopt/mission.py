@@ -1,0 +1,232 @@
+"""The vehicle's phases as optimal-control phases: water approach, slipway transition, ramp climb.
+
+States ``x = [s (m), v (m/s), E_batt (J)]``; controls ``u = [T_wheel, T_prop]``, the motor torque
+(N*m) sent to the wheels and to the propeller (one motor shares its torque and power between the two
+paths; only the propeller acts in water, only the wheels on land). The forces come from
+:mod:`hepsopt.phases` through the simulator's CasADi Functions (:func:`hepsopt.simulate.phase_functions`),
+so the optimiser integrates exactly what the simulator replays. This module turns the controls into
+the simulator's propulsion ``[F_wheel, thrust, P_shaft]`` and states the path constraints: motor
+torque <= T_max, shaft power <= P_max, motor speed <= its maximum, wheel force <= mu N_rear (the
+driven axle's load falls with buoyancy), non-negative axle loads.
+
+The NLP parameter vector is the vehicle's fields followed by :data:`PROBLEM_NAMES` (SI units).
+The propeller is always the open-water K_T(J)/K_Q(J) model here: the paper's ratio thrust (eqs
+19-20) has no torque-speed relation, so it cannot say what torque the motor must give.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .ocp.multiphase import Phase
+from .physics import propeller, slipway
+from .physics.options import ModelOptions
+from .physics.powertrain import wheel_force_from_torque, wheel_motor_speed
+from .physics.smooth import smax, smin
+from .simulate import phase_functions
+from .vehicle import NAMES, Vehicle
+
+STATES = ("s", "v", "E_batt")
+CONTROLS = ("T_wheel", "T_prop")
+#: problem parameters after the vehicle fields in the NLP parameter vector (SI)
+PROBLEM_NAMES = ("slipway_angle_rad", "start_distance_m", "end_distance_m", "start_speed_m_s", "max_time_s")
+PARAMETER_NAMES = (*NAMES, *PROBLEM_NAMES)
+N_VEHICLE = len(NAMES)
+#: default smoothing of the max() the NLP sees (m for the draft, N for the wheel load, W for power)
+DEFAULT_EPS = 1e-3
+#: the smoothing of max(Q, 0) in the propeller speed (N*m)
+TORQUE_EPS = 1e-6
+#: the smoothing of the corners of the propeller's immersion fraction (a share, 0-1): the fade of the
+#: thrust as the propeller leaves the water is a model, not a kink the collocation must resolve
+IMMERSION_EPS = 0.05
+
+_TORQUE, _POWER, _SPEED, _FORCE = 100.0, 1.0e4, 1.0e3, 1.0e3
+_RC = NAMES.index("rolling_coefficient")
+_SRC = NAMES.index("slipway_rolling_coefficient")
+
+
+def split_parameters(p: Any) -> tuple[Vehicle, Any, dict[str, Any]]:
+    """(vehicle, slipway angle rad, problem parameters) of an NLP parameter vector."""
+    veh = Vehicle.from_vector(p)
+    prob = {n: p[N_VEHICLE + i] for i, n in enumerate(PROBLEM_NAMES)}
+    return veh, prob["slipway_angle_rad"], prob
+
+
+def simulator_parameters(phase: str, p: Any) -> Any:
+    """The simulator's parameter vector [vehicle, angle] for a phase of the egress.
+
+    On the ramp (``land``) the rolling coefficient is the slipway's, not the road's.
+    """
+    if isinstance(p, np.ndarray):
+        q = np.array(p[:N_VEHICLE + 1], dtype=float)
+    else:
+        q = ca.vertcat(*[p[i] for i in range(N_VEHICLE + 1)])
+    if phase == "land":
+        q[_RC] = p[_SRC]
+    return q
+
+
+def toe_draft(p: Any, options: ModelOptions) -> Any:
+    """Draft at the slipway toe (m) for an NLP parameter vector."""
+    veh, angle, _ = split_parameters(p)
+    return slipway.toe_draft(angle, veh, options)
+
+
+def emergence_distance(p: Any, options: ModelOptions) -> Any:
+    """Distance from the toe (m) where the hull leaves the water: d_max / sin(theta)."""
+    _, angle, _ = split_parameters(p)
+    return toe_draft(p, options) / ca.sin(angle)
+
+
+def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelOptions,
+               eps: float = DEFAULT_EPS) -> dict[str, Any]:
+    """Wheel force, net thrust, shaft power and the motor quantities of the controls (SI)."""
+    s, v = x[0], x[1]
+    t_wheel, t_prop = u[0], u[1]
+    eta = veh.driveline_efficiency
+    omega_w = wheel_motor_speed(v, veh.wheel_gear_ratio, veh.wheel_radius_m)
+    f_wheel = wheel_force_from_torque(t_wheel, veh.wheel_gear_ratio, veh.wheel_radius_m, eta)
+    n = propeller.speed_from_torque(eta * veh.propeller_gear_ratio * t_prop, v, veh, TORQUE_EPS)
+    omega_p = 2.0 * math.pi * veh.propeller_gear_ratio * n
+    if phase == "water":
+        immersion = 1.0
+    elif phase == "transition":
+        d = slipway.draft(s, slipway.toe_draft(angle, veh, options), angle, eps)
+        immersion = propeller.immersion_fraction(d, veh, IMMERSION_EPS)
+    else:
+        immersion = 0.0
+    thrust = immersion * propeller.open_water_thrust(n, v, veh) if phase != "land" else 0.0 * v
+    if phase == "water":
+        f_wheel = 0.0 * v
+    power = t_wheel * omega_w + t_prop * omega_p
+    return {"F_wheel": f_wheel, "thrust": thrust, "P_shaft": power, "omega_wheel": omega_w, "omega_prop": omega_p,
+            "n_prop": n, "immersion": immersion, "T_motor": t_wheel + t_prop}
+
+
+@dataclass
+class MissionPhase:
+    """An egress phase: the generic OCP phase plus the Functions that report and replay it.
+
+    ``to_simulator(x, u, p) -> [F_wheel, thrust, P_shaft]`` (the simulator's controls);
+    ``policy(x, p) -> u``: the full-envelope control law (traction-limited); ``outputs(x, u, p)``
+    every named force and power (``output_names``).
+    """
+
+    name: str
+    ocp: Phase
+    to_simulator: ca.Function
+    policy: ca.Function
+    outputs: ca.Function
+    output_names: tuple[str, ...]
+    eps: float
+
+
+def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any) -> Any:  # noqa: N803
+    """Largest propeller torque (motor side, N*m) within a torque and a power budget and the top speed."""
+    eta, g_w = veh.driveline_efficiency, veh.propeller_gear_ratio
+    n_torque = propeller.speed_from_torque(eta * g_w * torque_nm, v, veh)
+    n_power = propeller.speed_from_power(eta * power_W, v, veh)
+    n_max = veh.max_speed_rad_s / (2.0 * math.pi * g_w)
+    n = smin(smin(n_torque, n_power), n_max)
+    return smax(propeller.torque_from_speed(n, v, veh) / (eta * g_w), 0.0)
+
+
+def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: float) -> Any:
+    """The full-envelope law: the torque split (wheels first or propeller first) of the larger push."""
+    veh, angle, _ = split_parameters(p)
+    v = x[1]
+    eta = veh.driveline_efficiency
+    t_max, p_max = veh.max_torque_nm, veh.peak_power_W
+    omega_w = wheel_motor_speed(smax(v, 1e-3), veh.wheel_gear_ratio, veh.wheel_radius_m)
+    if phase == "water":
+        return ca.vertcat(0.0, _prop_envelope(v, veh, t_max, p_max))
+    t_cap = smin(t_max, p_max / omega_w)
+    if options.traction_limit == "on":
+        f = _simulated(phase, x, ca.vertcat(0.0, 0.0, 0.0), p, options, eps)
+        t_cap = smax(smin(t_cap, f["F_traction_max"] * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio)), 0.0)
+    if phase == "land":
+        return ca.vertcat(t_cap, 0.0)
+    wheels_first = ca.vertcat(t_cap, _prop_envelope(v, veh, smax(t_max - t_cap, 0.0),
+                                                    smax(p_max - t_cap * omega_w, 0.0)))
+    t_prop = _prop_envelope(v, veh, t_max, p_max)
+    n = propeller.speed_from_torque(eta * veh.propeller_gear_ratio * t_prop, v, veh)
+    p_prop = t_prop * 2.0 * math.pi * veh.propeller_gear_ratio * n
+    prop_first = ca.vertcat(smin(t_cap, smin(t_max - t_prop, smax(p_max - p_prop, 0.0) / omega_w)), t_prop)
+
+    def push(u: Any) -> Any:
+        pr = propulsion(phase, x, u, veh, angle, options, eps)
+        return pr["F_wheel"] + pr["thrust"]
+    immersion = propulsion(phase, x, wheels_first, veh, angle, options, eps)["immersion"]
+    best = ca.if_else(push(prop_first) > push(wheels_first), prop_first, wheels_first)
+    return ca.if_else(immersion > 1e-9, best, ca.vertcat(t_cap, 0.0))
+
+
+def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, eps: float) -> dict[str, Any]:
+    """The simulator's forces at (x, u_sim): the one place the phase physics is evaluated."""
+    rhs, _, _, _, names = phase_functions(phase, options, eps)
+    x4 = ca.vertcat(x[0], x[1], x[2], 0.0)
+    xdot, outs = rhs(x4, u_sim, simulator_parameters(phase, p))
+    out = {n: outs[i] for i, n in enumerate(names)}
+    out["xdot"] = xdot[:3]
+    return out
+
+
+@functools.lru_cache(maxsize=32)
+def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -> MissionPhase:
+    """Build the OCP phase ``water``, ``transition`` or ``land`` (ramp climb) of the egress."""
+    x = ca.SX.sym("x", len(STATES))
+    u = ca.SX.sym("u", len(CONTROLS))
+    p = ca.SX.sym("p", len(PARAMETER_NAMES))
+    veh, angle, _ = split_parameters(p)
+    prop = propulsion(phase, x, u, veh, angle, options, eps)
+    u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"])
+    forces = _simulated(phase, x, u_sim, p, options, eps)
+    dynamics = ca.Function(f"{phase}_dynamics", [x, u, p], [forces["xdot"]])
+    t_max, p_max, w_max = veh.max_torque_nm, veh.peak_power_W, veh.max_speed_rad_s
+    g: list[tuple[str, Any, float]] = [("torque", (prop["T_motor"] - t_max) / _TORQUE, -np.inf),
+                                       ("power", (prop["P_shaft"] - p_max) / _POWER, -np.inf)]
+    if phase != "land":
+        g.append(("prop_speed", (prop["omega_prop"] - w_max) / _SPEED, -np.inf))
+    if phase != "water":
+        g.append(("wheel_speed", (prop["omega_wheel"] - w_max) / _SPEED, -np.inf))
+        if options.traction_limit == "on":
+            g.append(("traction", (prop["F_wheel"] - forces["F_traction_max"]) / _FORCE, -np.inf))
+        g.append(("front_load", -forces["N_front"] / _FORCE, -np.inf))
+    path = ca.Function(f"{phase}_path", [x, u, p], [ca.vertcat(*[e for _, e, _ in g])])
+    names = [k for k in forces if k != "xdot"]
+    extra = {"T_wheel": u[0], "T_prop": u[1], **{k: prop[k] for k in ("T_motor", "omega_wheel", "omega_prop",
+                                                                     "n_prop", "immersion")},
+             "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"], "T_max": t_max, "P_max": p_max,
+             "P_batt": smax(prop["P_shaft"], 0.0, eps) / veh.motor_efficiency}
+    if phase != "water":
+        # floored at 10 N: at the toe the wheels carry (almost) nothing and the ratio means nothing
+        extra["traction_use"] = prop["F_wheel"] / smax(forces["F_traction_max"], 10.0)
+    output_names = tuple(dict.fromkeys([*names, *extra]))
+    values = [extra[k] if k in extra else forces[k] for k in output_names]
+    outputs = ca.Function(f"{phase}_outputs", [x, u, p], [ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX)
+                                                                       else v for v in values])])
+    policy = ca.Function(f"{phase}_policy", [x, p], [_envelope_torques(phase, x, p, options, eps)])
+    to_sim = ca.Function(f"{phase}_to_simulator", [x, u, p], [u_sim])
+    inf = np.inf
+    u_ub = np.array([0.0 if phase == "water" else inf, 0.0 if phase == "land" else inf])
+    ocp_phase = Phase(
+        name=phase, state_names=STATES, control_names=CONTROLS, dynamics=dynamics,
+        state_lb=np.array([-inf, 0.0, 0.0]), state_ub=np.array([inf, inf, inf]),
+        control_lb=np.zeros(2), control_ub=u_ub,
+        state_scale=np.array([10.0, 2.0, 1.0e4]), control_scale=np.array([50.0, 20.0]),
+        path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
+        path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
+    return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps)
+
+
+def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:
+    """A copy of a phase with its duration and state scales set from a guess."""
+    return dataclasses.replace(phase, duration_scale=max(float(duration_s), 1e-2),
+                               state_scale=np.maximum(np.asarray(state_scale, float), np.array([0.1, 0.1, 10.0])))

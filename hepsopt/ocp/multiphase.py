@@ -1,0 +1,380 @@
+"""Phases, linkages and an objective transcribed by LGR collocation into one parametric IPOPT NLP.
+
+A :class:`Phase` is an ODE ``xdot = f(x, u, p)`` with bounds, scales and path constraints
+``g_lb <= g(x, u, p) <= g_ub`` (CasADi Functions; the phase knows nothing of a vehicle). A
+:class:`MultiphaseOCP` strings phases together: each has a free duration, states are continuous
+across phase boundaries (linkages by state name), boundary conditions are a Function of the initial
+and final states of every phase, the durations and the parameters, and so is the (Mayer) objective.
+:class:`Transcription` builds the NLP once for a mesh; the parameter vector ``p`` (slipway angle,
+friction, mass, ...) is an NLP parameter, so one built solver is re-solved at many parameter values,
+warm-started from a previous solution.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .collocation import interpolation_matrix, radau_scheme
+from .solution import PhaseSolution, Solution
+
+
+@dataclass
+class Phase:
+    """One phase of an optimal control problem (SI units, any meaning).
+
+    ``dynamics(x, u, p) -> xdot``; ``path(x, u, p) -> g`` (optional) with bounds ``path_lb``,
+    ``path_ub`` enforced at every collocation point. ``state_scale``/``control_scale`` are typical
+    magnitudes (the NLP variables are the values divided by them); ``duration_bounds`` in seconds.
+    """
+
+    name: str
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    dynamics: ca.Function
+    state_lb: np.ndarray
+    state_ub: np.ndarray
+    control_lb: np.ndarray
+    control_ub: np.ndarray
+    state_scale: np.ndarray
+    control_scale: np.ndarray
+    path: ca.Function | None = None
+    path_lb: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    path_ub: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    path_names: tuple[str, ...] = ()
+    duration_bounds: tuple[float, float] = (1e-3, 1e4)
+    duration_scale: float = 1.0
+
+    @property
+    def nx(self) -> int:
+        """Number of states."""
+        return len(self.state_names)
+
+    @property
+    def nu(self) -> int:
+        """Number of controls."""
+        return len(self.control_names)
+
+
+@dataclass
+class Mesh:
+    """Mesh of one phase: interval lengths as fractions of the phase duration, and the LGR degree."""
+
+    fractions: np.ndarray
+    degree: int
+
+    @classmethod
+    def uniform(cls, intervals: int, degree: int) -> Mesh:
+        """``intervals`` equal intervals of degree ``degree``."""
+        if intervals < 1:
+            raise ValueError(f"mesh intervals {intervals}: allowed >= 1")
+        return cls(np.full(intervals, 1.0 / intervals), degree)
+
+    @property
+    def intervals(self) -> int:
+        """Number of mesh intervals."""
+        return int(self.fractions.size)
+
+    @property
+    def breaks(self) -> np.ndarray:
+        """Interval boundaries on [0, 1] (intervals + 1 values)."""
+        b = np.concatenate([[0.0], np.cumsum(self.fractions)])
+        b[-1] = 1.0
+        return b
+
+    def state_nodes(self) -> np.ndarray:
+        """Normalised times of the state nodes: every interval's start and its K Radau points."""
+        tau = radau_scheme(self.degree).tau
+        b = self.breaks
+        nodes = [b[i] + self.fractions[i] * tau[1:] for i in range(self.intervals)]
+        return np.concatenate([[0.0], *nodes])
+
+    def collocation_nodes(self) -> np.ndarray:
+        """Normalised times of the collocation points (where controls and path constraints live)."""
+        return self.state_nodes()[1:]
+
+
+@dataclass
+class MultiphaseOCP:
+    """Phases in sequence, a Mayer objective and boundary conditions.
+
+    ``objective(x0, xf, T, p)`` and ``boundary(x0, xf, T, p)``: ``x0``/``xf`` are the initial/final
+    states of all phases stacked, ``T`` the durations. ``links``: per consecutive pair, the state
+    names made continuous (default: every state the two phases share). ``control_regularization``
+    r adds r * (1/T) * integral of sum (u/u_scale)^2 over each phase to the scaled objective, which
+    picks one of several equal optima (a control that does nothing where it cannot act).
+    """
+
+    phases: list[Phase]
+    n_params: int
+    objective: ca.Function
+    boundary: ca.Function | None = None
+    boundary_lb: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    boundary_ub: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    boundary_names: tuple[str, ...] = ()
+    objective_scale: float = 1.0
+    links: list[tuple[str, ...]] | None = None
+    control_regularization: float = 0.0
+
+    def link_names(self, k: int) -> tuple[str, ...]:
+        """States continuous from phase ``k`` to phase ``k + 1``."""
+        if self.links is not None:
+            return self.links[k]
+        a, b = self.phases[k], self.phases[k + 1]
+        return tuple(n for n in a.state_names if n in b.state_names)
+
+
+@dataclass
+class Guess:
+    """An initial guess per phase: states at the state nodes, controls at the collocation nodes, T."""
+
+    states: list[np.ndarray]
+    controls: list[np.ndarray]
+    durations: np.ndarray
+
+
+@dataclass
+class NLPResult:
+    """What IPOPT returned for one solve."""
+
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    solve_s: float
+    solution: Solution
+
+
+#: IPOPT defaults: a tight tolerance, and "acceptable" once the objective has stopped moving with the
+#: constraints met (degenerate multipliers where two limits bind together stall the dual residual)
+DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-5, "acceptable_iter": 5, "acceptable_constr_viol_tol": 1e-9,
+                 "acceptable_obj_change_tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
+                 "mu_strategy": "adaptive"}
+#: a start from a good primal guess without multipliers (a refined mesh, a nearby parameter)
+PRIMAL_IPOPT = {"mu_init": 1e-5, "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8,
+                "slack_bound_frac": 1e-8}
+#: a start from a previous solution with its multipliers (same mesh)
+WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+              "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
+              "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6}
+
+
+class Transcription:
+    """The LGR transcription of a :class:`MultiphaseOCP` on given meshes: one parametric NLP.
+
+    Build once (``build_s`` seconds), then :meth:`solve` at any parameter vector, cold or warm.
+    """
+
+    def __init__(self, ocp: MultiphaseOCP, meshes: list[Mesh], ipopt_options: dict[str, Any] | None = None):
+        if len(meshes) != len(ocp.phases):
+            raise ValueError("one mesh per phase")
+        t0 = time.perf_counter()
+        self.ocp, self.meshes = ocp, meshes
+        self.ipopt_options = {**DEFAULT_IPOPT, **(ipopt_options or {})}
+        p = ca.SX.sym("p", ocp.n_params)
+        w_parts: list[ca.SX] = []
+        lbw: list[np.ndarray] = []
+        ubw: list[np.ndarray] = []
+        g_parts: list[ca.SX] = []
+        lbg: list[np.ndarray] = []
+        ubg: list[np.ndarray] = []
+        self._slices: list[dict[str, slice]] = []
+        self.constraint_blocks: list[tuple[str, int, int]] = []
+        offset = 0
+        xs, us, ts = [], [], []
+
+        def add_g(name: str, expr: ca.SX, lo: np.ndarray, hi: np.ndarray) -> None:
+            start = sum(part.numel() for part in g_parts)
+            g_parts.append(expr)
+            lbg.append(np.broadcast_to(lo, (expr.numel(),)).astype(float))
+            ubg.append(np.broadcast_to(hi, (expr.numel(),)).astype(float))
+            self.constraint_blocks.append((name, start, start + expr.numel()))
+
+        for ph, mesh in zip(ocp.phases, meshes, strict=True):
+            k = mesh.degree
+            n_nodes = mesh.intervals * k + 1
+            xsc = np.asarray(ph.state_scale, dtype=float)
+            usc = np.asarray(ph.control_scale, dtype=float)
+            xv = ca.SX.sym(f"X_{ph.name}", ph.nx, n_nodes)
+            uv = ca.SX.sym(f"U_{ph.name}", ph.nu, n_nodes - 1)
+            tv = ca.SX.sym(f"T_{ph.name}")
+            sl = {}
+            for key, sym in (("X", xv), ("U", uv), ("T", tv)):
+                sl[key] = slice(offset, offset + sym.numel())
+                offset += sym.numel()
+                w_parts.append(ca.vec(sym))
+            self._slices.append(sl)
+            lbw += [np.tile(np.asarray(ph.state_lb, float) / xsc, n_nodes),
+                    np.tile(np.asarray(ph.control_lb, float) / usc, n_nodes - 1),
+                    np.array([ph.duration_bounds[0] / ph.duration_scale])]
+            ubw += [np.tile(np.asarray(ph.state_ub, float) / xsc, n_nodes),
+                    np.tile(np.asarray(ph.control_ub, float) / usc, n_nodes - 1),
+                    np.array([ph.duration_bounds[1] / ph.duration_scale])]
+            x = xv * ca.repmat(ca.DM(xsc), 1, n_nodes)
+            u = uv * ca.repmat(ca.DM(usc), 1, n_nodes - 1)
+            duration = tv * ph.duration_scale
+            xs.append(x)
+            us.append(u)
+            ts.append(duration)
+            # collocation defects, interval by interval
+            scheme = radau_scheme(k)
+            f_all = ph.dynamics.map(n_nodes - 1)(x[:, 1:], u, ca.repmat(p, 1, n_nodes - 1))
+            defects = []
+            for i in range(mesh.intervals):
+                c0 = i * k
+                h = float(mesh.fractions[i]) * duration
+                xi = x[:, c0:c0 + k + 1]
+                for j in range(1, k + 1):
+                    slope = ca.mtimes(xi, ca.DM(scheme.derivative[:, j]))
+                    defects.append((slope - h * f_all[:, c0 + j - 1]) / xsc)
+            add_g(f"{ph.name}.collocation", ca.vertcat(*defects), 0.0, 0.0)
+            # the control polynomial between the collocation points (and extrapolated to the interval's
+            # start) within the control bounds too: otherwise the optimiser exploits its overshoot
+            lo_u, hi_u = np.asarray(ph.control_lb, float), np.asarray(ph.control_ub, float)
+            bounded = [i for i in range(ph.nu)
+                       if (np.isfinite(lo_u[i]) or np.isfinite(hi_u[i])) and lo_u[i] < hi_u[i]]
+            if k >= 2 and bounded:
+                t_c = scheme.tau[1:]
+                between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
+                m_between = ca.DM(interpolation_matrix(t_c, between).T)
+                rows = [ca.vec(ca.mtimes(uv[bounded, i * k:i * k + k], m_between)) for i in range(mesh.intervals)]
+                reps = between.size * mesh.intervals
+                add_g(f"{ph.name}.control_between", ca.vertcat(*rows), np.tile(lo_u[bounded] / usc[bounded], reps),
+                      np.tile(hi_u[bounded] / usc[bounded], reps))
+            if ph.path is not None and ph.path.size1_out(0) > 0:
+                g_all = ph.path.map(n_nodes - 1)(x[:, 1:], u, ca.repmat(p, 1, n_nodes - 1))
+                add_g(f"{ph.name}.path", ca.vec(g_all), np.tile(ph.path_lb, n_nodes - 1),
+                      np.tile(ph.path_ub, n_nodes - 1))
+        for kk in range(len(ocp.phases) - 1):
+            a, b = ocp.phases[kk], ocp.phases[kk + 1]
+            names = ocp.link_names(kk)
+            if names:
+                ia = [a.state_names.index(n) for n in names]
+                ib = [b.state_names.index(n) for n in names]
+                scale = np.asarray(a.state_scale, float)[ia]
+                gap = (xs[kk + 1][ib, 0] - xs[kk][ia, -1]) / scale
+                add_g(f"link.{a.name}.{b.name}", gap, 0.0, 0.0)
+        x0 = ca.vertcat(*[x[:, 0] for x in xs])
+        xf = ca.vertcat(*[x[:, -1] for x in xs])
+        durations = ca.vertcat(*ts)
+        if ocp.boundary is not None:
+            add_g("boundary", ocp.boundary(x0, xf, durations, p), ocp.boundary_lb, ocp.boundary_ub)
+        objective = ocp.objective(x0, xf, durations, p) / ocp.objective_scale
+        if ocp.control_regularization > 0.0:
+            # r * sum over phases of the quadrature of (u/u_scale)^2 dt / T: picks one of equal optima
+            for ph, mesh, u in zip(ocp.phases, meshes, us, strict=True):
+                weights = np.concatenate([f * radau_scheme(mesh.degree).quadrature for f in mesh.fractions])
+                usc = np.asarray(ph.control_scale, dtype=float)
+                objective += ocp.control_regularization * ca.sum2(
+                    ca.sum1((u / ca.repmat(ca.DM(usc), 1, u.shape[1])) ** 2) * ca.DM(weights).T)
+        self.w = ca.vertcat(*w_parts)
+        self.lbw, self.ubw = np.concatenate(lbw), np.concatenate(ubw)
+        # common subexpressions (the parameter-only terms every collocation point repeats) computed once
+        g_all = ca.cse(ca.vertcat(*g_parts, objective))
+        objective = g_all[-1]
+        g_parts = [g_all[:-1]]
+        self.g = ca.vertcat(*g_parts)
+        self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
+        self.p = p
+        self._nlp = {"x": self.w, "p": p, "f": objective, "g": self.g}
+        self._solvers: dict[str, ca.Function] = {}
+        self._solver("cold")
+        self.constraint_function = ca.Function("g", [self.w, p], [self.g])
+        self.build_s = time.perf_counter() - t0
+
+    def _solver(self, mode: str) -> ca.Function:
+        """The IPOPT instance for a start ``mode``: cold, primal (a good guess) or warm (with multipliers)."""
+        if mode not in self._solvers:
+            ipopt = dict(self.ipopt_options)
+            ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
+            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+            self._solvers[mode] = ca.nlpsol("ocp", "ipopt", self._nlp, opts)
+        return self._solvers[mode]
+
+    @property
+    def n_variables(self) -> int:
+        """Number of NLP variables."""
+        return int(self.w.numel())
+
+    @property
+    def n_constraints(self) -> int:
+        """Number of NLP constraints."""
+        return int(self.g.numel())
+
+    # --- packing ----------------------------------------------------------------------------------
+    def pack(self, guess: Guess) -> np.ndarray:
+        """The scaled NLP vector of a guess (states/controls/durations in SI)."""
+        w = np.zeros(self.n_variables)
+        for ph, sl, x, u, t in zip(self.ocp.phases, self._slices, guess.states, guess.controls,
+                                   guess.durations, strict=True):
+            w[sl["X"]] = (np.asarray(x, float) / np.asarray(ph.state_scale, float)[:, None]).ravel(order="F")
+            w[sl["U"]] = (np.asarray(u, float) / np.asarray(ph.control_scale, float)[:, None]).ravel(order="F")
+            w[sl["T"]] = float(t) / ph.duration_scale
+        return np.clip(w, self.lbw, self.ubw)
+
+    def unpack(self, w: np.ndarray) -> Solution:
+        """The :class:`Solution` (SI units) of a scaled NLP vector."""
+        phases = []
+        t_start = 0.0
+        for ph, mesh, sl in zip(self.ocp.phases, self.meshes, self._slices, strict=True):
+            n_nodes = mesh.intervals * mesh.degree + 1
+            x = np.asarray(w[sl["X"]]).reshape((ph.nx, n_nodes), order="F") * np.asarray(ph.state_scale)[:, None]
+            u = np.asarray(w[sl["U"]]).reshape((ph.nu, n_nodes - 1), order="F") * np.asarray(
+                ph.control_scale)[:, None]
+            duration = float(w[sl["T"]][0]) * ph.duration_scale
+            phases.append(PhaseSolution(ph.name, ph.state_names, ph.control_names, mesh.fractions.copy(),
+                                        mesh.degree, t_start, duration, x, u))
+            t_start += duration
+        return Solution(phases)
+
+    def guess_from_solution(self, solution: Solution) -> Guess:
+        """Interpolate a solution (possibly on another mesh) onto this transcription's nodes."""
+        states, controls, durations = [], [], []
+        for ph_sol, mesh in zip(solution.phases, self.meshes, strict=True):
+            tau = mesh.state_nodes()
+            states.append(ph_sol.states_at(tau * ph_sol.duration))
+            controls.append(ph_sol.controls_at(tau[1:] * ph_sol.duration))
+            durations.append(ph_sol.duration)
+        return Guess(states, controls, np.array(durations))
+
+    # --- solving ----------------------------------------------------------------------------------
+    def solve(self, params: np.ndarray, guess: Guess | Solution, warm_from: NLPResult | None = None,
+              primal: bool = False) -> NLPResult:
+        """Solve at parameter vector ``params`` from a guess.
+
+        ``warm_from``: start from that result's variables and multipliers (same mesh); ``primal``: the
+        guess is close to the solution (small initial barrier, no push away from the bounds).
+        """
+        if isinstance(guess, Solution):
+            guess = self.guess_from_solution(guess)
+        w0 = self.pack(guess) if warm_from is None else warm_from.w
+        args: dict[str, Any] = {"x0": w0, "p": np.asarray(params, float), "lbx": self.lbw, "ubx": self.ubw,
+                                "lbg": self.lbg, "ubg": self.ubg}
+        mode = "primal" if primal else "cold"
+        if warm_from is not None:
+            args["lam_x0"], args["lam_g0"] = warm_from.lam_x, warm_from.lam_g
+            mode = "warm"
+        solver = self._solver(mode)
+        t0 = time.perf_counter()
+        res = solver(**args)
+        elapsed = time.perf_counter() - t0
+        stats = solver.stats()
+        w = np.asarray(res["x"]).ravel()
+        return NLPResult(status=str(stats.get("return_status", "unknown")), success=bool(stats.get("success")),
+                         iterations=int(stats.get("iter_count", -1)),
+                         objective=float(res["f"]) * self.ocp.objective_scale, w=w,
+                         lam_x=np.asarray(res["lam_x"]).ravel(), lam_g=np.asarray(res["lam_g"]).ravel(),
+                         solve_s=elapsed, solution=self.unpack(w))
+
+    def constraint_violation(self, w: np.ndarray, params: np.ndarray) -> dict[str, float]:
+        """Largest violation (in scaled units) of each constraint block at ``w``."""
+        g = np.asarray(self.constraint_function(w, params)).ravel()
+        viol = np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)
+        return {name: float(viol[a:b].max(initial=0.0)) for name, a, b in self.constraint_blocks}

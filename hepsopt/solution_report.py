@@ -1,0 +1,120 @@
+"""Writing a solved problem: ``solution.json``, ``trajectory.csv`` and the summary table."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import platform
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import scipy
+
+from .egress import SolveResult
+from .problems import Problem
+from .vehicle import Vehicle
+
+
+def _num(x: Any) -> Any:
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    return x
+
+
+def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, Any]:
+    """The headline numbers of a solve (SI units, plus km/h for the speed)."""
+    peak_power = max(float(np.max(o["P_shaft"])) for o in res.outputs)
+    traction = [float(np.max(o["traction_use"][1:])) for o in res.outputs if "traction_use" in o]
+    loads = [float(np.min(np.minimum(o["N_front"], o["N_rear"]))) for o in res.outputs if "N_rear" in o]
+    return {
+        "status": res.status, "objective": res.objective, "final_time_s": res.final_time_s, "energy_J": res.energy_J,
+        "final_speed_m_s": float(res.outputs[-1]["v"][-1]),
+        "phase_durations_s": {n: ph.duration for n, ph in zip(phase_names, res.solution.phases, strict=True)},
+        "peak_shaft_power_W": peak_power, "peak_traction_use": max(traction) if traction else None,
+        "min_axle_load_N": min(loads) if loads else None, "envelope_time_s": res.envelope_time_s,
+    }
+
+
+def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: str) -> dict[str, Any]:
+    """Everything about a solve as JSON-ready data (SI units)."""
+    s = summary_rows(res, problem.phases)
+    phases = []
+    for name, ph, out in zip(problem.phases, res.solution.phases, res.outputs, strict=True):
+        phases.append({"name": name, "t_start_s": ph.t_start, "duration_s": ph.duration,
+                       "intervals": int(ph.fractions.size), "degree": ph.degree,
+                       "mesh_fractions": ph.fractions.tolist(),
+                       "trajectory": {k: np.asarray(v, float).tolist() for k, v in out.items()},
+                       "controls_at_collocation": {n: ph.u[i].tolist() for i, n in enumerate(ph.control_names)}})
+    return {
+        "status": res.status, "objective": res.objective, "objective_kind": problem.objective,
+        "final_time_s": res.final_time_s, "energy_J": res.energy_J, "final_speed_m_s": s["final_speed_m_s"],
+        "peak_shaft_power_W": s["peak_shaft_power_W"], "peak_traction_use": s["peak_traction_use"],
+        "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": _num(res.envelope_time_s),
+        "phases": phases,
+        "verification": {k: _num(v) for k, v in res.verification.items()},
+        "collocation_error": res.collocation_error,
+        "refinement": [{"pass": ps.index, "intervals": ps.intervals, "max_error": ps.max_error,
+                        "iterations": ps.iterations, "status": ps.status, "build_s": ps.build_s,
+                        "solve_s": ps.solve_s} for ps in res.passes],
+        "timing": res.timing, "iterations": res.iterations, "ipopt_status": res.ipopt_status,
+        "problem": {"name": problem.name, "source": problem.source, "phases": list(problem.phases),
+                    "objective": problem.objective, "parameters": problem.parameters, "mesh": problem.mesh,
+                    "solver": problem.solver},
+        "model": model, "vehicle": vehicle.as_sections(),
+        "versions": {"hepsopt": _version(), "casadi": ca.__version__, "numpy": np.__version__,
+                     "scipy": scipy.__version__, "python": platform.python_version()},
+    }
+
+
+def _version() -> str:
+    from . import __version__
+    return __version__
+
+
+def write_solution(res: SolveResult, problem: Problem, vehicle: Vehicle, model: str, out: Path) -> list[Path]:
+    """``solution.json`` and ``trajectory.csv`` (one row per node, every phase) in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    data = solution_dict(res, problem, vehicle, model)
+    jpath = out / "solution.json"
+    jpath.write_text(json.dumps(data, indent=1, default=_num))
+    cpath = out / "trajectory.csv"
+    names = sorted(set().union(*(o.keys() for o in res.outputs)) - {"t", "s", "v", "E_batt"})
+    with cpath.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["phase", "t_s", "s_m", "v_m_s", "E_batt_J", *names])
+        for name, o in zip(problem.phases, res.outputs, strict=True):
+            for i in range(o["t"].size):
+                w.writerow([name, f"{o['t'][i]:.9g}", f"{o['s'][i]:.9g}", f"{o['v'][i]:.9g}", f"{o['E_batt'][i]:.9g}",
+                            *(f"{o[n][i]:.9g}" if n in o else "" for n in names)])
+    return [jpath, cpath]
+
+
+def format_summary(res: SolveResult, problem: Problem) -> str:
+    """The short table ``solve`` prints."""
+    s = summary_rows(res, problem.phases)
+    durations = ", ".join(f"{k} {v:.3f} s" for k, v in s["phase_durations_s"].items())
+    v = res.verification
+    trac = s["peak_traction_use"]
+    lines = [
+        f"problem          {problem.name} ({problem.objective} objective)",
+        f"status           {res.status} (IPOPT: {res.ipopt_status})",
+        f"objective        {res.objective:.6g} {'s' if problem.objective == 'time' else 'J'}",
+        f"final time       {res.final_time_s:.4f} s  (full-envelope law: {res.envelope_time_s:.4f} s)",
+        f"phases           {durations}",
+        f"final speed      {s['final_speed_m_s']:.3f} m/s ({3.6 * s['final_speed_m_s']:.2f} km/h)",
+        f"battery energy   {res.energy_J / 1000:.3f} kJ",
+        f"peak power       {s['peak_shaft_power_W'] / 1000:.3f} kW (shaft)",
+        f"peak traction    {100 * trac:.1f} % of mu*N_rear" if trac is not None else "peak traction    n/a",
+        f"verification     max rel. error {v.get('max_rel_error', float('nan')):.2e} "
+        f"(states {v.get('state_rel_error', float('nan')):.1e}, "
+        f"arrival time {v.get('final_time_rel_error', float('nan')):.1e})",
+        f"collocation      max rel. error {res.collocation_error:.2e} after {len(res.passes)} pass(es), "
+        f"intervals {res.passes[-1].intervals if res.passes else '-'}",
+        f"timing           build {res.timing['build_s']:.2f} s, solve {res.timing['solve_s']:.2f} s, "
+        f"verify {res.timing['verify_s']:.2f} s",
+        f"iterations       {res.iterations}",
+    ]
+    return "\n".join(lines)

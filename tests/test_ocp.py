@@ -1,0 +1,116 @@
+"""The LGR transcription on problems with known analytic optima, linkages and warm starts."""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from hepsopt.ocp.collocation import interpolation_matrix, radau_scheme
+from hepsopt.ocp.multiphase import Guess, Mesh, MultiphaseOCP, Phase, Transcription
+from hepsopt.ocp.refine import phase_errors
+
+
+def test_radau_scheme_differentiates_and_integrates_polynomials_exactly():
+    for k in (1, 2, 3, 5):
+        sch = radau_scheme(k)
+        assert sch.tau[0] == 0.0 and sch.tau[-1] == pytest.approx(1.0)
+        y = sch.tau**k  # degree-k polynomial: derivative exact at every node
+        assert np.allclose(y @ sch.derivative, k * sch.tau ** (k - 1) if k > 1 else np.ones(k + 1))
+        # Radau quadrature with K points is exact to degree 2K - 2
+        deg = 2 * k - 2
+        assert sch.quadrature @ sch.tau[1:] ** deg == pytest.approx(1.0 / (deg + 1))
+    m = interpolation_matrix(np.array([0.0, 0.5, 1.0]), np.array([0.25]))
+    assert m @ np.array([0.0, 0.25, 1.0]) == pytest.approx(0.0625)  # x^2 reproduced
+
+
+def _double_integrator_phase(name, u_lb, u_ub):
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    p = ca.SX.sym("p", 1)
+    f = ca.Function("f", [x, u, p], [ca.vertcat(x[1], u[0])])
+    return Phase(name, ("s", "v"), ("a",), f, np.array([-10.0, -10.0]), np.array([10.0, 10.0]), np.array([u_lb]),
+                 np.array([u_ub]), np.ones(2), np.ones(1))
+
+
+def _double_integrator(two_phases):
+    """Rest to rest in minimum time; with two phases the switch is the phase boundary (free durations),
+    accelerating (0 <= u <= 1) then braking (-1 <= u <= 0), so no interval holds a control jump."""
+    if two_phases:
+        phases = [_double_integrator_phase("accelerate", 0.0, 1.0), _double_integrator_phase("brake", -1.0, 0.0)]
+    else:
+        phases = [_double_integrator_phase("coast", -1.0, 1.0)]
+    n = len(phases)
+    x0, xf, durations, p = ca.SX.sym("x0", 2 * n), ca.SX.sym("xf", 2 * n), ca.SX.sym("T", n), ca.SX.sym("p", 1)
+    e = ca.vertcat(x0[0], x0[1], xf[2 * n - 2] - p[0], xf[2 * n - 1])
+    return MultiphaseOCP(phases, 1, ca.Function("J", [x0, xf, durations, p], [ca.sum1(durations)]),
+                         ca.Function("b", [x0, xf, durations, p], [e]), np.zeros(4), np.zeros(4))
+
+
+def _flat_guess(tr, n_phases, duration):
+    states = [np.zeros((2, m.intervals * m.degree + 1)) for m in tr.meshes]
+    controls = [np.zeros((1, m.intervals * m.degree)) for m in tr.meshes]
+    return Guess(states, controls, np.full(n_phases, duration))
+
+
+@pytest.mark.parametrize("distance", [1.0, 2.5])
+def test_double_integrator_minimum_time_is_bang_bang_optimum(distance):
+    """x'' = u, |u| <= 1, rest to rest over a distance D: T* = 2 sqrt(D), switch at T*/2."""
+    ocp = _double_integrator(two_phases=True)
+    tr = Transcription(ocp, [Mesh.uniform(3, 3), Mesh.uniform(3, 3)])
+    res = tr.solve(np.array([distance]), _flat_guess(tr, 2, 1.0))
+    assert res.success
+    assert res.objective == pytest.approx(2.0 * math.sqrt(distance), abs=1e-5)
+    acc, brake = res.solution.phases
+    assert acc.duration == pytest.approx(math.sqrt(distance), abs=1e-5)
+    assert np.allclose(acc.u, 1.0, atol=1e-5) and np.allclose(brake.u, -1.0, atol=1e-5)
+    # linkage: the brake phase starts where the acceleration phase ends, in time and in every state
+    assert brake.t_start == pytest.approx(acc.t_start + acc.duration, abs=1e-12)
+    assert np.allclose(brake.x[:, 0], acc.x[:, -1], atol=1e-9)
+    assert acc.x[1, -1] == pytest.approx(math.sqrt(distance), abs=1e-5)  # peak speed = a * T/2
+
+
+def test_warm_start_returns_the_same_optimum_in_fewer_iterations():
+    ocp = _double_integrator(two_phases=True)
+    tr = Transcription(ocp, [Mesh.uniform(4, 3), Mesh.uniform(4, 3)])
+    first = tr.solve(np.array([1.0]), _flat_guess(tr, 2, 1.0))
+    cold = tr.solve(np.array([1.2]), _flat_guess(tr, 2, 1.0))
+    warm = tr.solve(np.array([1.2]), first.solution, warm_from=first)
+    assert warm.objective == pytest.approx(cold.objective, abs=1e-7)
+    assert warm.objective == pytest.approx(2.0 * math.sqrt(1.2), abs=1e-5)
+    assert warm.iterations < cold.iterations
+
+
+def _cycloid_time(xf, yf, g):
+    phi = brentq(lambda f: (f - math.sin(f)) / (1.0 - math.cos(f)) - xf / yf, 1e-6, 2.0 * math.pi - 1e-6)
+    radius = yf / (1.0 - math.cos(phi))
+    return phi * math.sqrt(radius / g)
+
+
+@pytest.mark.parametrize("xf, yf", [(2.0, 1.0), (1.0, 1.0)])
+def test_brachistochrone_matches_the_cycloid(xf, yf):
+    """x' = v sin(theta), y' = v cos(theta) (y down), v' = g cos(theta): the cycloid's time."""
+    g = 9.81
+    x = ca.SX.sym("x", 3)
+    u = ca.SX.sym("u", 1)
+    p = ca.SX.sym("p", 2)
+    f = ca.Function("f", [x, u, p], [ca.vertcat(x[2] * ca.sin(u[0]), x[2] * ca.cos(u[0]), g * ca.cos(u[0]))])
+    ph = Phase("slide", ("x", "y", "v"), ("theta",), f, np.array([-10.0, -10.0, 0.0]), np.array([10.0, 10.0, 50.0]),
+               np.array([0.0]), np.array([math.pi]), np.ones(3), np.ones(1))
+    x0, xfin, durations = ca.SX.sym("x0", 3), ca.SX.sym("xf", 3), ca.SX.sym("T", 1)
+    e = ca.vertcat(x0, xfin[0] - p[0], xfin[1] - p[1])
+    ocp = MultiphaseOCP([ph], 2, ca.Function("J", [x0, xfin, durations, p], [durations[0]]),
+                        ca.Function("b", [x0, xfin, durations, p], [e]), np.zeros(5), np.zeros(5))
+    mesh = Mesh.uniform(10, 4)
+    tr = Transcription(ocp, [mesh])
+    tau = mesh.state_nodes()
+    guess = Guess([np.vstack([xf * tau, yf * tau, 3.0 * tau])], [np.full((1, tau.size - 1), 1.0)], np.array([1.0]))
+    res = tr.solve(np.array([xf, yf]), guess)
+    assert res.success
+    assert res.objective == pytest.approx(_cycloid_time(xf, yf, g), abs=1e-5)
+    # energy: v = sqrt(2 g y) along the optimum
+    sol = res.solution.phases[0]
+    assert np.allclose(sol.x[2], np.sqrt(2 * g * np.maximum(sol.x[1], 0.0)), atol=1e-4)
+    errors = phase_errors(lambda xx, uu: np.asarray(f(xx, uu, [xf, yf])).ravel(), sol, np.ones(3) * 1e-3)
+    assert errors.max() < 1e-5

@@ -1,0 +1,144 @@
+"""Optimal egress: optimality against the envelope law, verification, traction, infeasibility, the CLI."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hepsopt.api import solve_problem
+from hepsopt.egress import EgressSolver
+from hepsopt.errors import InfeasibleError
+from hepsopt.problems import load_problem
+
+
+@pytest.fixture(scope="module")
+def min_time():
+    return solve_problem("min_time_egress")
+
+
+@pytest.mark.slow
+def test_min_time_egress_is_optimal_verified_and_beats_the_envelope_law(min_time):
+    problem, vehicle, res, _ = min_time
+    assert res.status == "optimal"
+    assert res.verification["max_rel_error"] < 1e-4
+    # never worse than the best feasible forward simulation (full envelope, traction-limited)
+    assert res.final_time_s <= res.envelope_time_s * (1 + 1e-6)
+    assert res.collocation_error < 1e-5
+    # linkage: every state continuous across the phase boundaries, and time too
+    for a, b in zip(res.solution.phases[:-1], res.solution.phases[1:], strict=True):
+        assert np.allclose(a.x[:, -1], b.x[:, 0], rtol=1e-9, atol=1e-9)
+        assert b.t_start == pytest.approx(a.t_start + a.duration)
+    water, transition, land = res.solution.phases
+    assert water.x[0, 0] == pytest.approx(-10.0) and water.x[1, 0] == pytest.approx(0.0, abs=1e-9)
+    assert water.x[0, -1] == pytest.approx(0.0, abs=1e-9) and land.x[0, -1] == pytest.approx(6.0, abs=1e-9)
+    # the motor limits hold at every collocation point (outputs in SI)
+    for out in res.outputs:
+        assert np.all(out["T_motor"][1:] <= out["T_max"][1:] * (1 + 1e-6))
+        assert np.all(out["P_shaft"][1:] <= out["P_max"][1:] * (1 + 1e-6))
+    # on the slipway the wheels take the load as the buoyancy goes: at the toe N_rear ~ 0
+    tr_out = res.outputs[1]
+    assert tr_out["buoyancy"][0] == pytest.approx(vehicle.weight_N, rel=1e-5)  # Archimedes at the toe
+    assert tr_out["N_rear"][0] < 1.0 and tr_out["N_rear"][-1] > 4000.0
+
+
+@pytest.mark.slow
+def test_min_energy_uses_less_energy_than_min_time_within_the_time_bound(min_time):
+    _, _, fast, _ = min_time
+    problem, _, res, _ = solve_problem("min_energy_egress")
+    assert res.status == "optimal" and res.verification["max_rel_error"] < 1e-4
+    assert res.energy_J < 0.9 * fast.energy_J
+    assert res.final_time_s <= problem.parameters["max_time_s"] + 1e-6
+    assert res.final_time_s > fast.final_time_s
+
+
+@pytest.mark.slow
+def test_traction_limit_binds_on_a_low_friction_ramp():
+    """mu = 0.35 on 8 deg: mu*N_rear = 1615 N is below the motor's 1648 N, so adhesion sets the climb."""
+    problem, vehicle, res, _ = solve_problem("min_time_egress", values={"friction": 0.35})
+    land = res.outputs[2]
+    assert res.status == "optimal"
+    # adhesion-limited at every collocation point but the terminal one, whose control the time does not need
+    # (within 0.1 %: near the end the regularisation trades a fraction of a newton) and well below the
+    # motor's torque-limited 1648 N, so adhesion, not the motor, is what binds
+    np.testing.assert_allclose(land["F_wheel"][1:-1], land["F_traction_max"][1:-1], rtol=1e-3)
+    assert np.median(np.abs(land["F_wheel"][1:-1] / land["F_traction_max"][1:-1] - 1)) < 1e-5
+    assert land["T_wheel"][1:-1].max() < 0.99 * vehicle.max_torque_nm
+    # hand check of the limit: mu * N_rear on a static 8 deg ramp
+    import math
+    th = math.radians(8.0)
+    w = vehicle.weight_N
+    n_rear = w * (1 - vehicle.front_axle_fraction) * math.cos(th) + w * math.sin(th) * vehicle.cg_height_m \
+        / vehicle.wheelbase_m
+    assert land["F_traction_max"][-1] == pytest.approx(0.35 * n_rear, rel=1e-9)
+
+
+@pytest.mark.parametrize("values, limit", [({"friction": 0.2, "end_distance_m": 40.0}, "tyre adhesion"),
+                                           ({"slipway_angle_deg": 14.0, "end_distance_m": 40.0}, "motor torque")])
+def test_infeasible_egress_is_diagnosed(values, limit):
+    """Momentum from the water carries the vehicle a few metres past a deficit; a 40 m ramp it cannot."""
+    problem = load_problem("min_time_egress").with_values(values)
+    with pytest.raises(InfeasibleError) as exc:
+        EgressSolver(problem).solve(problem.vehicle())
+    msg = str(exc.value)
+    assert limit in msg and "stalls in the land phase" in msg and "\n" not in msg
+
+
+def test_warm_resolve_at_a_nearby_angle_matches_a_cold_solve_in_fewer_iterations():
+    problem = load_problem("paper_transition")
+    solver = EgressSolver(problem)
+    solver.solve(problem.vehicle(), refine=False, verify=False)
+    near = problem.with_values({"slipway_angle_deg": 10.3})
+    warm = solver.solve(near.vehicle(), near, refine=False, verify=False)
+    cold_solver = EgressSolver(near)
+    cold = cold_solver.solve(near.vehicle(), refine=False, verify=False)
+    assert warm.final_time_s == pytest.approx(cold.final_time_s, rel=1e-7)
+    assert warm.iterations < cold.iterations
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "hepsopt", *args], capture_output=True, text=True, timeout=600)
+
+
+@pytest.mark.slow
+def test_cli_solve_paper_transition_writes_solution_csv_and_plots(tmp_path):
+    r = _run("solve", "paper_transition", "--out", str(tmp_path))
+    assert r.returncode == 0, r.stderr
+    data = json.loads((tmp_path / "solution.json").read_text())
+    for key in ("status", "objective", "final_time_s", "energy_J", "phases", "verification", "timing", "iterations"):
+        assert key in data
+    assert data["status"] == "optimal" and data["verification"]["max_rel_error"] < 1e-4
+    assert data["timing"]["build_s"] > 0 and data["timing"]["solve_s"] > 0
+    assert data["phases"][0]["trajectory"]["s"][-1] == pytest.approx(data["phases"][1]["trajectory"]["s"][0])
+    assert data["phases"][-1]["trajectory"]["s"][-1] == pytest.approx(2.391, abs=1e-8)
+    for f in ("trajectory.csv", "motion.png", "motor_envelope.png", "traction.png", "draft_buoyancy.png",
+              "resistance.png"):
+        assert (tmp_path / f).stat().st_size > 0
+    assert "verification" in r.stdout and "mesh pass 0" in r.stdout
+
+
+@pytest.mark.parametrize("args, code, fragment", [
+    (["solve", "no_such_problem"], 2, "unknown problem 'no_such_problem'"),
+    (["solve", "min_time_egress", "--set", "slipway_angle_deg=90"], 2,
+     "slipway_angle_deg = 90.0 is out of range: allowed 0.5 to 45 deg"),
+    (["solve", "min_time_egress", "--set", "mass_kg=-860"], 2, "mass_kg = -860.0 is out of range"),
+    (["solve", "min_time_egress", "--set", "wingspan_m=3"], 2, "--set wingspan_m: unknown parameter"),
+    (["solve", "min_time_egress", "--set", "friction=0.2", "--set", "end_distance_m=40"], 3,
+     "binding limit: tyre adhesion"),
+])
+def test_cli_solve_errors_are_one_line(args, code, fragment):
+    r = _run(*args)
+    assert r.returncode == code
+    assert fragment in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_malformed_problem_file_is_a_one_line_error(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\nobjective = "fastest"\n')
+    r = _run("solve", str(bad))
+    assert r.returncode == 2 and "objective = 'fastest': allowed time, energy" in r.stderr
+    bad.write_text("name = [unclosed\n")
+    r = _run("solve", str(bad))
+    assert r.returncode == 2 and "is not valid TOML" in r.stderr
