@@ -34,13 +34,10 @@ def _double_integrator_phase(name, u_lb, u_ub):
                  np.array([u_ub]), np.ones(2), np.ones(1))
 
 
-def _double_integrator(two_phases):
-    """Rest to rest in minimum time; with two phases the switch is the phase boundary (free durations),
-    accelerating (0 <= u <= 1) then braking (-1 <= u <= 0), so no interval holds a control jump."""
-    if two_phases:
-        phases = [_double_integrator_phase("accelerate", 0.0, 1.0), _double_integrator_phase("brake", -1.0, 0.0)]
-    else:
-        phases = [_double_integrator_phase("coast", -1.0, 1.0)]
+def _double_integrator():
+    """Rest to rest in minimum time; the switch is the phase boundary (free durations), accelerating
+    (0 <= u <= 1) then braking (-1 <= u <= 0), so no interval holds a control jump."""
+    phases = [_double_integrator_phase("accelerate", 0.0, 1.0), _double_integrator_phase("brake", -1.0, 0.0)]
     n = len(phases)
     x0, xf, durations, p = ca.SX.sym("x0", 2 * n), ca.SX.sym("xf", 2 * n), ca.SX.sym("T", n), ca.SX.sym("p", 1)
     e = ca.vertcat(x0[0], x0[1], xf[2 * n - 2] - p[0], xf[2 * n - 1])
@@ -57,7 +54,7 @@ def _flat_guess(tr, n_phases, duration):
 @pytest.mark.parametrize("distance", [1.0, 2.5])
 def test_double_integrator_minimum_time_is_bang_bang_optimum(distance):
     """x'' = u, |u| <= 1, rest to rest over a distance D: T* = 2 sqrt(D), switch at T*/2."""
-    ocp = _double_integrator(two_phases=True)
+    ocp = _double_integrator()
     tr = Transcription(ocp, [Mesh.uniform(3, 3), Mesh.uniform(3, 3)])
     res = tr.solve(np.array([distance]), _flat_guess(tr, 2, 1.0))
     assert res.success
@@ -72,7 +69,7 @@ def test_double_integrator_minimum_time_is_bang_bang_optimum(distance):
 
 
 def test_warm_start_returns_the_same_optimum_in_fewer_iterations():
-    ocp = _double_integrator(two_phases=True)
+    ocp = _double_integrator()
     tr = Transcription(ocp, [Mesh.uniform(4, 3), Mesh.uniform(4, 3)])
     first = tr.solve(np.array([1.0]), _flat_guess(tr, 2, 1.0))
     cold = tr.solve(np.array([1.2]), _flat_guess(tr, 2, 1.0))
