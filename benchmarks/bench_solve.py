@@ -27,7 +27,7 @@ def bench(name: str, runs: int) -> dict[str, float]:
     p = parameter_vector(vehicle, problem)
     near = problem.with_values({"slipway_angle_deg": problem.parameters["slipway_angle_deg"] + 0.2})
     p_near = parameter_vector(near.vehicle(), near)
-    run = solver.envelope(vehicle, p)
+    run = solver.envelope(p)
     guess = solver._guess(run, tr.meshes, p)
     builds, colds, cold_iters, warms, warm_iters = [], [], [], [], []
     for _ in range(runs):

@@ -23,6 +23,7 @@ from .ocp.multiphase import Guess, Mesh, MultiphaseOCP, NLPResult, Transcription
 from .ocp.refine import RefinementPass, solve_refined
 from .ocp.solution import Solution
 from .physics.options import ModelOptions
+from .physics.powertrain import wheel_force_from_torque
 from .problems import Problem
 from .simulate import Trajectory, simulate
 from .vehicle import NAMES, Vehicle
@@ -67,12 +68,6 @@ def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
     """The NLP parameter vector: vehicle fields then :data:`hepsopt.mission.PROBLEM_NAMES` (SI)."""
     si = problem.si()
     return np.array([*vehicle.to_vector(), *[si[n] for n in mission.PROBLEM_NAMES]])
-
-
-def _phase_vehicle(phase: str, vehicle: Vehicle) -> Vehicle:
-    if phase == "land":
-        return vehicle.replace(rolling_coefficient=vehicle.slipway_rolling_coefficient)
-    return vehicle
 
 
 class EgressSolver:
@@ -135,7 +130,7 @@ class EgressSolver:
         return {"max_iter": int(self.problem.solver["max_iter"]), "tol": float(self.problem.solver["tol"])}
 
     # --- the envelope law: guess, bound and feasibility check --------------------------------------
-    def envelope(self, vehicle: Vehicle, p: np.ndarray) -> EnvelopeRun:
+    def envelope(self, p: np.ndarray) -> EnvelopeRun:
         """Simulate the full-envelope law phase by phase; a stall names the binding limit."""
         start, ends = self._start_end(p)
         s0, v0, e0 = float(start), float(p[len(NAMES) + mission.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
@@ -148,7 +143,7 @@ class EgressSolver:
                 u = pol(x[:3], p)
                 return np.asarray(to_sim(x[:3], u, p)).ravel()
             v_start = max(v0, 1e-6) if mp.name == "water" else max(v0, 0.02)
-            traj = simulate(mp.name, _phase_vehicle(mp.name, vehicle), self.options,
+            traj = simulate(mp.name, mission.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=control, n_out=200, eps=self.eps, rtol=1e-8, atol=1e-9)
             traj.states["E_batt"] = traj.states["E_batt"] + e0
@@ -167,7 +162,8 @@ class EgressSolver:
         y = dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)).ravel(), strict=True))
         resist = y.get("F_i", 0.0) + y.get("F_f", 0.0) + y.get("R", 0.0)
         veh = Vehicle.from_vector(p[:len(NAMES)])
-        torque_cap = veh.driveline_efficiency * veh.wheel_gear_ratio * veh.max_torque_nm / veh.wheel_radius_m
+        torque_cap = wheel_force_from_torque(veh.max_torque_nm, veh.wheel_gear_ratio, veh.wheel_radius_m,
+                                             veh.driveline_efficiency)
         adhesion = y.get("F_traction_max", math.inf) if self.options.traction_limit == "on" else math.inf
         thrust = y.get("thrust", 0.0)
         if adhesion < torque_cap:
@@ -210,7 +206,7 @@ class EgressSolver:
             if problem.parameters["end_distance_m"] <= s_em + 0.05:
                 raise InputError(f"end_distance_m = {problem.parameters['end_distance_m']:g} must exceed the point "
                                  f"where the hull leaves the water, s = {s_em:.2f} m (+0.05 m), at this angle and mass")
-        run = self.envelope(vehicle, p)
+        run = self.envelope(p)
         timing["guess_s"] = time.perf_counter() - t0
         if run.stalled:
             raise InfeasibleError(f"infeasible: {run.diagnosis}")
@@ -239,15 +235,16 @@ class EgressSolver:
                 tr.ocp, tr.meshes, p, guess, dynamics_for, tol=float(mesh_cfg["tolerance"]),
                 max_passes=int(mesh_cfg["max_passes"]), max_intervals=int(mesh_cfg["max_intervals"]),
                 ipopt_options=self._ipopt(), transcription=tr)
-            if tr2 is not tr:
-                timing["build_s"] += sum(ps.build_s for ps in passes[1:])
-                self.transcription = tr2
+            refine_builds = sum(ps.build_s for ps in passes[1:])
+            timing["build_s"] += refine_builds
+            self.transcription = tr2
             col_err = passes[-1].max_error
         else:
             res = tr.solve(p, guess)
-            passes, col_err = [], float("nan")
+            passes, col_err, refine_builds = [], float("nan"), 0.0
         timing["solve_s"] = sum(ps.solve_s for ps in passes) if passes else res.solve_s
-        timing["refine_s"] = time.perf_counter() - t1 - timing["solve_s"] - (timing["build_s"] if passes else 0.0)
+        # the collocation-error estimates (integrations) of the refinement passes
+        timing["refine_s"] = time.perf_counter() - t1 - timing["solve_s"] - refine_builds
         if not res.success:
             if res.status in INFEASIBLE_STATUSES:
                 raise InfeasibleError(f"infeasible: IPOPT {res.status} although the envelope law gets up in "
@@ -258,7 +255,7 @@ class EgressSolver:
         verification: dict[str, Any] = {}
         if verify:
             t2 = time.perf_counter()
-            verification = self.verify(vehicle, sol, p)
+            verification = self.verify(sol, p)
             timing["verify_s"] = time.perf_counter() - t2
         energy = float(sol.phases[-1].x[2, -1])
         result = SolveResult(status="optimal", objective=res.objective, final_time_s=sol.final_time, energy_J=energy,
@@ -280,7 +277,7 @@ class EgressSolver:
         series.update({"t": ph.t_start + t, **{n: ph.x[i] for i, n in enumerate(mission.STATES)}})
         return series
 
-    def verify(self, vehicle: Vehicle, sol: Solution, p: np.ndarray) -> dict[str, Any]:
+    def verify(self, sol: Solution, p: np.ndarray) -> dict[str, Any]:
         """Replay the optimal controls through the adaptive simulator (DOP853, rtol 1e-10), phase after phase
         from the replayed end of the previous one, and compare the states and the arrival time."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
@@ -297,7 +294,7 @@ class EgressSolver:
             def control(t: float, x: np.ndarray, ph: Any = ph, to_sim: ca.Function = to_sim) -> np.ndarray:
                 u = ph.controls_at(np.array([t]))[:, 0]
                 return np.asarray(to_sim(x[:3], u, p)).ravel()
-            traj = simulate(mp.name, _phase_vehicle(mp.name, vehicle), self.options, angle_rad=float(p[len(NAMES)]),
+            traj = simulate(mp.name, mission.phase_vehicle(mp.name, p), self.options, angle_rad=float(p[len(NAMES)]),
                             s0=float(x0[0]), v0=float(x0[1]), t_end=ph.duration * (1.5 if last else 1.0),
                             s_end=float(ends[k]) if last else None, control=control, n_out=400, eps=self.eps,
                             rtol=1e-10, atol=1e-11, stall_speed=-1.0)

@@ -73,6 +73,11 @@ def simulator_parameters(phase: str, p: Any) -> Any:
     return q
 
 
+def phase_vehicle(phase: str, p: np.ndarray) -> Vehicle:
+    """The (numeric) vehicle the simulator sees in a phase: :func:`simulator_parameters` as a Vehicle."""
+    return Vehicle.from_vector(simulator_parameters(phase, np.asarray(p, dtype=float))[:N_VEHICLE])
+
+
 def toe_draft(p: Any, options: ModelOptions) -> Any:
     """Draft at the slipway toe (m) for an NLP parameter vector."""
     veh, angle, _ = split_parameters(p)
@@ -102,7 +107,7 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
         immersion = propeller.immersion_fraction(d, veh, IMMERSION_EPS)
     else:
         immersion = 0.0
-    thrust = immersion * propeller.open_water_thrust(n, v, veh) if phase != "land" else 0.0 * v
+    thrust = immersion * propeller.open_water_thrust(n, v, veh)
     if phase == "water":
         f_wheel = 0.0 * v
     power = t_wheel * omega_w + t_prop * omega_p

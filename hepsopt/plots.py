@@ -22,6 +22,13 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
+def _decorate(*axes: plt.Axes, fontsize: int = 8, ncol: int = 1) -> None:
+    """Light grid and a legend on each axis."""
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=fontsize, ncol=ncol)
+
+
 def _mass_label(m: float) -> str:
     return f"{int(m)} kg ({_LOAD.get(m, '')} load)"
 
@@ -41,9 +48,7 @@ def plot_land(res: ReplayResult, out: Path) -> list[Path]:
     a1.set(xlabel="time (s)", ylabel="speed (km/h)", title="Fig 9: speed on a level road")
     a2.set(xlabel="time (s)", ylabel="distance (m)", title="Fig 9: distance")
     b.set(xlabel="time (s)", ylabel="acceleration (m/s²)", title="Fig 10: acceleration")
-    for ax in (a1, a2, b):
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+    _decorate(a1, a2, b)
     return [_save(fig, out / "fig09_land_speed_distance.png"), _save(fig2, out / "fig10_land_acceleration.png")]
 
 
@@ -56,8 +61,7 @@ def plot_gradeability(res: ReplayResult, out: Path) -> list[Path]:
             ax.plot(curve[0], curve[1], label=_mass_label(m))
     ax.set(xlabel="speed (km/h)", ylabel="gradeability (%)", title="Fig 11: gradeability on land")
     ax.set_ylim(0, 120)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _decorate(ax)
     return [_save(fig, out / "fig11_gradeability.png")]
 
 
@@ -73,9 +77,7 @@ def plot_water(res: ReplayResult, out: Path) -> list[Path]:
         a2.plot(tr.t[keep], tr.s[keep], label=_mass_label(m))
     a1.set(xlabel="time (s)", ylabel="speed (km/h)", title="Fig 12: speed in water")
     a2.set(xlabel="time (s)", ylabel="distance (m)", title="Fig 12: distance in water")
-    for ax in (a1, a2):
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+    _decorate(a1, a2)
     return [_save(fig, out / "fig12_water_speed_distance.png")]
 
 
@@ -94,8 +96,7 @@ def _transition_grid(res: ReplayResult, out: Path, fname: str, title: str, ylabe
                 ax.plot(tr.s, y * scale, style, color=colors[j], label=label)
         ax.set_title(_mass_label(m), fontsize=10)
         ax.set(xlabel="distance s (m)", ylabel=ylabel)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, ncol=2 if len(series) > 1 else 1)
+        _decorate(ax, fontsize=7, ncol=2 if len(series) > 1 else 1)
     fig.suptitle(title)
     return _save(fig, out / fname)
 
@@ -151,16 +152,14 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
         a2.plot(o["t"], o["P_shaft"] / 1e3, color=c, label=name)
         a2.plot(o["t"], o["P_max"] / 1e3, color="k", lw=0.8)
         omega = o["omega_prop"] if name == "water" else o["omega_wheel"]
-        a3.plot(omega * 60 / (2 * 3.141592653589793), o["T_motor"], color=c, label=name)
+        a3.plot(omega * 60 / (2 * np.pi), o["T_motor"], color=c, label=name)
     t_max, p_max = float(outputs[0]["T_max"][0]), float(outputs[0]["P_max"][0])
     w = np.linspace(1.0, max(float(np.max(o["omega_wheel"])) for o in outputs) * 1.3 + 50.0, 200)
     a3.plot(w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w), "k", lw=1.0, label="envelope min(T_max, P_max/w)")
     a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
     a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
     a3.set(xlabel="motor speed (rpm)", ylabel="total motor torque (N*m)", title="torque-speed plane")
-    for ax in (a1, a2, a3):
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+    _decorate(a1, a2, a3, fontsize=7)
     fig.suptitle(f"{title}: motor against its envelope")
     paths.append(_save(fig, out / "motor_envelope.png"))
 
@@ -172,8 +171,7 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
         if name != "land":
             ax.plot(o["s"], o["thrust_net"], color=c, ls=":", label=f"{name}: net thrust")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: wheel force against the traction limit")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
+    _decorate(ax, fontsize=7)
     paths.append(_save(fig, out / "traction.png"))
 
     trans = [(n, o, c) for n, o, c in _each(outputs, phase_names) if n == "transition"]
@@ -188,9 +186,7 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
             a2.plot(o["s"], o["N_front"], color="tab:purple", label="N_front")
         a1.set(xlabel="s (m)", ylabel="m", title="draft on the slipway")
         a2.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
-        for ax in (a1, a2):
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
+        _decorate(a1, a2)
         fig.suptitle(f"{title}: the hull leaving the water")
         paths.append(_save(fig, out / "draft_buoyancy.png"))
 
@@ -202,7 +198,6 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
                 lw = 2.0 if comp.startswith("F") else 1.0
                 ax.plot(o["s"], o[comp], color=c, ls=ls, lw=lw, label=f"{name}: {comp}")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: resistance components (thin: hydrodynamic)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    _decorate(ax, fontsize=7, ncol=2)
     paths.append(_save(fig, out / "resistance.png"))
     return paths
