@@ -19,9 +19,10 @@ import numpy as np
 
 from . import mission
 from .errors import InfeasibleError, InputError, SolverError
-from .ocp.multiphase import Guess, Mesh, MultiphaseOCP, NLPResult, Transcription
+from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .ocp.refine import RefinementPass, solve_refined
-from .ocp.solution import Solution
+from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
+from .ocp.solution import PhaseSolution, Solution
 from .physics.options import ModelOptions
 from .physics.powertrain import wheel_force_from_torque
 from .problems import Problem
@@ -80,6 +81,9 @@ class EgressSolver:
         self.phases = [mission.mission_phase(name, self.options, self.eps) for name in problem.phases]
         self.transcription: Transcription | None = None
         self._last: SolveResult | None = None
+        self._scales: list[tuple[float, np.ndarray]] = []
+        self._objective_scale = 1.0
+        self._replayers: dict[tuple[int, int], IntervalIntegrator] = {}
 
     # --- the OCP ----------------------------------------------------------------------------------
     def _start_end(self, p: Any) -> tuple[Any, list[Any]]:
@@ -97,7 +101,8 @@ class EgressSolver:
                 ends.append(prob["end_distance_m"])
         return start, ends
 
-    def _ocp(self, scales: list[tuple[float, np.ndarray]], objective_scale: float) -> MultiphaseOCP:
+    def _ocp(self) -> MultiphaseOCP:
+        """The OCP of the problem's phases, scaled from the envelope law's trajectory."""
         n = len(self.phases)
         nx = len(mission.STATES)
         x0 = ca.SX.sym("x0", nx * n)
@@ -118,13 +123,14 @@ class EgressSolver:
             objective = xf[nx * (n - 1) + 2]
         else:
             objective = ca.sum1(durations)
-        phases = [mission.with_scales(mp.ocp, t, sc) for mp, (t, sc) in zip(self.phases, scales, strict=True)]
+        phases = [mission.with_scales(mp.ocp, t, sc) for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
         return MultiphaseOCP(
             phases=phases, n_params=len(mission.PARAMETER_NAMES),
             objective=ca.Function("objective", [x0, xf, durations, p], [objective]),
             boundary=ca.Function("boundary", [x0, xf, durations, p], [ca.vertcat(*e)]),
             boundary_lb=np.array(lb), boundary_ub=np.array(ub), boundary_names=tuple(names),
-            objective_scale=objective_scale, control_regularization=float(self.problem.solver["regularization"]))
+            objective_scale=self._objective_scale,
+            control_regularization=float(self.problem.solver["regularization"]))
 
     def _ipopt(self) -> dict[str, Any]:
         return {"max_iter": int(self.problem.solver["max_iter"]), "tol": float(self.problem.solver["tol"])}
@@ -176,80 +182,74 @@ class EgressSolver:
                 f"{resist:.0f} N against {min(adhesion, torque_cap):.0f} N at the wheels + {thrust:.0f} N thrust; "
                 f"binding limit: {limit}")
 
-    def _guess(self, run: EnvelopeRun, meshes: list[Mesh], p: np.ndarray) -> Guess:
-        states, controls, durations = [], [], []
-        for mp, mesh, traj in zip(self.phases, meshes, run.trajectories, strict=True):
-            t = traj.t - traj.t[0]
-            duration = max(float(t[-1]), 1e-2)
-            tau = mesh.state_nodes() * duration
-            x = np.vstack([np.interp(tau, t, traj.states[n]) for n in mission.STATES])
-            u = np.column_stack([np.asarray(mp.policy(x[:, i], p)).ravel() for i in range(1, tau.size)])
-            states.append(x)
-            controls.append(u)
-            durations.append(duration)
-        return Guess(states, controls, np.array(durations))
-
     # --- solve --------------------------------------------------------------------------------------
-    def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = True,
-              verify: bool = True, refine: bool = True) -> SolveResult:
+    def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = True, verify: bool = True,
+              refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None) -> SolveResult:
         """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
 
-        ``warm``: start from the last solution of this solver when there is one. Raises
-        :class:`InfeasibleError` (with the binding limit) or :class:`SolverError`.
+        ``start``: the result to warm-start from (default with ``warm``: this solver's last one); on
+        the NLP it was solved on, its multipliers are reused. ``envelope``: also simulate the
+        full-envelope law (the bound ``envelope_time_s``); default only when there is no start. A
+        Raises :class:`InfeasibleError` (with the binding limit) or
+        :class:`SolverError`.
         """
         problem = problem or self.problem
         p = parameter_vector(vehicle, problem)
-        timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0}
-        t0 = time.perf_counter()
+        timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
+                  "iterations": 0}
+        t_start = time.perf_counter()
         if "land" in problem.phases and "transition" in problem.phases:
             s_em = float(mission.emergence_distance(p, self.options))
             if problem.parameters["end_distance_m"] <= s_em + 0.05:
                 raise InputError(f"end_distance_m = {problem.parameters['end_distance_m']:g} must exceed the point "
                                  f"where the hull leaves the water, s = {s_em:.2f} m (+0.05 m), at this angle and mass")
-        run = self.envelope(p)
-        timing["guess_s"] = time.perf_counter() - t0
-        if run.stalled:
-            raise InfeasibleError(f"infeasible: {run.diagnosis}")
-        mesh_cfg = problem.mesh
-        meshes = [Mesh.uniform(int(n), int(mesh_cfg["degree"])) for n in mesh_cfg["intervals"]]
-        warm_start = warm and self._last is not None and self._last.solution is not None
-        guess: Guess | Solution = self._last.solution if warm_start else self._guess(run, meshes, p)  # type: ignore
+        if start is None and warm:
+            start = self._last
+        run = None
+        if envelope or start is None or self.transcription is None:
+            run = self.envelope(p)
+            if run.stalled:
+                raise InfeasibleError(f"infeasible: {run.diagnosis}")
+        timing["guess_s"] = time.perf_counter() - t_start
         if self.transcription is None:
-            scales = []
+            assert run is not None
+            self._scales = []
             for traj in run.trajectories:
                 mag = np.array([np.abs(traj.states[n]).max() for n in mission.STATES])
-                scales.append((float(traj.t[-1] - traj.t[0]), mag))
-            obj_scale = run.final_time_s if problem.objective == "time" else max(
+                self._scales.append((float(traj.t[-1] - traj.t[0]), mag))
+            self._objective_scale = run.final_time_s if problem.objective == "time" else max(
                 float(run.trajectories[-1].states["E_batt"][-1]), 1.0)
-            ocp = self._ocp(scales, obj_scale)
-            self.transcription = Transcription(ocp, meshes, self._ipopt())
-            timing["build_s"] = self.transcription.build_s
-        tr = self.transcription
-
-        def dynamics_for(k: int):  # noqa: ANN202
-            f = tr.ocp.phases[k].dynamics
-            return lambda x, u: np.asarray(f(x, u, p)).ravel()
-        t1 = time.perf_counter()
-        if refine:
-            tr2, res, passes, errs = solve_refined(
-                tr.ocp, tr.meshes, p, guess, dynamics_for, tol=float(mesh_cfg["tolerance"]),
-                max_passes=int(mesh_cfg["max_passes"]), max_intervals=int(mesh_cfg["max_intervals"]),
-                ipopt_options=self._ipopt(), transcription=tr)
-            refine_builds = sum(ps.build_s for ps in passes[1:])
-            timing["build_s"] += refine_builds
-            self.transcription = tr2
-            col_err = passes[-1].max_error
-        else:
-            res = tr.solve(p, guess)
-            passes, col_err, refine_builds = [], float("nan"), 0.0
-        timing["solve_s"] = sum(ps.solve_s for ps in passes) if passes else res.solve_s
-        # the collocation-error estimates (integrations) of the refinement passes
-        timing["refine_s"] = time.perf_counter() - t1 - timing["solve_s"] - refine_builds
+            degree = int(problem.mesh["degree"])
+            timing["build_s"] += self._build([Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]])
+        res = self._first_solve(p, start, run, timing)
         if not res.success:
+            run = run if run is not None else self.envelope(p)
+            if run.stalled:
+                raise InfeasibleError(f"infeasible: {run.diagnosis}")
             if res.status in INFEASIBLE_STATUSES:
                 raise InfeasibleError(f"infeasible: IPOPT {res.status} although the envelope law gets up in "
                                       f"{run.final_time_s:.2f} s; check the arrival-time bound and the end conditions")
             raise SolverError(f"IPOPT did not converge: {res.status} after {res.iterations} iterations")
+        passes: list[RefinementPass] = []
+        col_err = float("nan")
+        if refine:
+            tr = self.transcription
+            assert tr is not None
+            t1 = time.perf_counter()
+            mesh_cfg = problem.mesh
+            tr2, res, passes, _ = solve_refined(
+                tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
+                max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
+                result=res)
+            later = passes[1:]
+            timing["build_s"] += sum(ps.build_s for ps in later)
+            timing["solve_s"] += sum(ps.solve_s for ps in later)
+            timing["iterations"] += sum(ps.iterations for ps in later)
+            timing["refine_s"] = time.perf_counter() - t1 - sum(ps.build_s + ps.solve_s for ps in later)
+            self.transcription = tr2
+            col_err = passes[-1].max_error
+            if not res.success:
+                raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
         sol = res.solution
         outputs = [self.phase_outputs(k, sol, p) for k in range(len(self.phases))]
         verification: dict[str, Any] = {}
@@ -257,29 +257,79 @@ class EgressSolver:
             t2 = time.perf_counter()
             verification = self.verify(sol, p)
             timing["verify_s"] = time.perf_counter() - t2
-        energy = float(sol.phases[-1].x[2, -1])
-        result = SolveResult(status="optimal", objective=res.objective, final_time_s=sol.final_time, energy_J=energy,
-                             solution=sol, outputs=outputs, verification=verification, passes=passes,
-                             timing=timing, iterations=sum(ps.iterations for ps in passes) or res.iterations,
-                             ipopt_status=res.status, envelope_time_s=run.final_time_s, parameters=p, nlp=res,
-                             collocation_error=col_err)
-        result.extras["envelope"] = run
+        iterations = int(timing.pop("iterations"))
+        timing["total_s"] = time.perf_counter() - t_start
+        result = SolveResult(status="optimal", objective=res.objective, final_time_s=sol.final_time,
+                             energy_J=float(sol.phases[-1].x[2, -1]), solution=sol, outputs=outputs,
+                             verification=verification, passes=passes, timing=timing, iterations=iterations,
+                             ipopt_status=res.status,
+                             envelope_time_s=run.final_time_s if run is not None else float("nan"), parameters=p,
+                             nlp=res, collocation_error=col_err)
+        result.extras.update({"envelope": run, "transcription": self.transcription})
         self._last = result
         return result
+
+    def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
+                     timing: dict[str, float]) -> NLPResult:
+        """Solve on the current NLP from ``start`` (or the envelope law); if a warm start fails, retry
+        cold from the envelope law."""
+        assert self.transcription is not None
+        guess, warm_from = self._start_guess(start, p, run)
+        res = self.transcription.solve(p, guess, warm_from=warm_from, primal=start is not None)
+        timing["solve_s"] += res.solve_s
+        timing["iterations"] += res.iterations
+        if not res.success and start is not None:
+            run = run if run is not None else self.envelope(p)
+            if not run.stalled:
+                guess, _ = self._start_guess(None, p, run)
+                res = self.transcription.solve(p, guess)
+                timing["solve_s"] += res.solve_s
+                timing["iterations"] += res.iterations
+        return res
+
+    def _build(self, meshes: list[Mesh]) -> float:
+        """Build the NLP on ``meshes``; returns the seconds it took."""
+        t0 = time.perf_counter()
+        self.transcription = Transcription(self._ocp(), meshes, self._ipopt())
+        return time.perf_counter() - t0
+
+    def _start_guess(self, start: SolveResult | None, p: np.ndarray, run: EnvelopeRun | None,
+                     ) -> tuple[Solution, NLPResult | None]:
+        """The start of a solve: the previous result with its multipliers on the NLP it was solved on, its
+        solution (interpolated) on another, or the envelope law."""
+        if start is not None and start.nlp is not None and start.solution is not None:
+            if start.extras.get("transcription") is self.transcription:
+                return start.nlp.solution, start.nlp
+            return start.solution, None
+        assert run is not None
+        return Solution([self._phase_from_guess(k, run, p) for k in range(len(self.phases))]), None
+
+    def _phase_from_guess(self, k: int, run: EnvelopeRun, p: np.ndarray) -> PhaseSolution:
+        """Mission phase ``k`` of the envelope law as a solution on the problem's initial mesh."""
+        mesh = Mesh.uniform(int(self.problem.mesh["intervals"][k]), int(self.problem.mesh["degree"]))
+        traj = run.trajectories[k]
+        t = traj.t - traj.t[0]
+        duration = max(float(t[-1]), 1e-2)
+        tau = mesh.state_nodes() * duration
+        x = np.vstack([np.interp(tau, t, traj.states[n]) for n in mission.STATES])
+        u = np.column_stack([np.asarray(self.phases[k].policy(x[:, i], p)).ravel() for i in range(1, tau.size)])
+        return PhaseSolution(self.phases[k].name, mission.STATES, mission.CONTROLS, mesh.fractions, mesh.degree,
+                             float(traj.t[0]), duration, x, u)
 
     def phase_outputs(self, k: int, sol: Solution, p: np.ndarray) -> dict[str, np.ndarray]:
         """Every named output of phase ``k`` at its state nodes (controls extrapolated to the first node)."""
         mp, ph = self.phases[k], sol.phases[k]
         t = ph.t_nodes
         u = ph.controls_at(t)
-        out = np.asarray(mp.outputs.map(t.size)(ph.x, u, np.tile(p[:, None], t.size)))
+        out = np.asarray(mp.outputs(ph.x, u, p))
         series = {n: out[i] for i, n in enumerate(mp.output_names)}
         series.update({"t": ph.t_start + t, **{n: ph.x[i] for i, n in enumerate(mission.STATES)}})
         return series
 
     def verify(self, sol: Solution, p: np.ndarray) -> dict[str, Any]:
-        """Replay the optimal controls through the adaptive simulator (DOP853, rtol 1e-10), phase after phase
-        from the replayed end of the previous one, and compare the states and the arrival time."""
+        """Replay the optimal controls through an adaptive integrator (CVODES, rtol 1e-10, see
+        :mod:`hepsopt.ocp.replay`), phase after phase from the replayed end of the previous one, and
+        compare the states at every node and the arrival time at the end distance."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
         scale = np.maximum(scale, np.array([1.0, 0.1, 1.0]))
         x0 = sol.phases[0].x[:, 0].copy()
@@ -287,28 +337,17 @@ class EgressSolver:
         per_phase = []
         _, ends = self._start_end(p)
         t_arrive = float("nan")
-        for k, (mp, ph) in enumerate(zip(self.phases, sol.phases, strict=True)):
-            last = k == len(sol.phases) - 1
-            to_sim = mp.to_simulator
-
-            def control(t: float, x: np.ndarray, ph: Any = ph, to_sim: ca.Function = to_sim) -> np.ndarray:
-                u = ph.controls_at(np.array([t]))[:, 0]
-                return np.asarray(to_sim(x[:3], u, p)).ravel()
-            traj = simulate(mp.name, mission.phase_vehicle(mp.name, p), self.options, angle_rad=float(p[len(NAMES)]),
-                            s0=float(x0[0]), v0=float(x0[1]), t_end=ph.duration * (1.5 if last else 1.0),
-                            s_end=float(ends[k]) if last else None, control=control, n_out=400, eps=self.eps,
-                            rtol=1e-10, atol=1e-11, stall_speed=-1.0)
-            traj.states["E_batt"] = traj.states["E_batt"] + x0[2]
-            t_nodes = ph.t_nodes
-            inside = t_nodes <= traj.t[-1]
-            sim_x = np.vstack([np.interp(t_nodes[inside], traj.t, traj.states[n]) for n in mission.STATES])
-            err = float(np.max(np.abs(sim_x - ph.x[:, inside]) / scale[:, None]))
-            per_phase.append({"phase": mp.name, "max_rel_error": err,
-                              "end_state_sim": [float(traj.states[n][-1]) for n in mission.STATES]})
+        for k, ph in enumerate(sol.phases):
+            key = (k, ph.degree)
+            if key not in self._replayers:
+                self._replayers[key] = IntervalIntegrator(self.phases[k].ocp, ph.degree, len(mission.PARAMETER_NAMES))
+            sim_x = replay_phase(self._replayers[key], ph, p, x0)
+            err = float(np.max(np.abs(sim_x - ph.x) / scale[:, None]))
+            per_phase.append({"phase": ph.name, "max_rel_error": err, "end_state_sim": sim_x[:, -1].tolist()})
             worst = max(worst, err)
-            if last:
-                t_arrive = ph.t_start + float(traj.t[-1]) if traj.status == "distance" else float("nan")
-            x0 = np.array([float(np.interp(ph.duration, traj.t, traj.states[n])) for n in mission.STATES])
+            if k == len(sol.phases) - 1:
+                t_arrive = ph.t_start + hermite_crossing(ph.t_nodes, sim_x[0], sim_x[1], float(ends[k]))
+            x0 = sim_x[:, -1]
         t_err = abs(t_arrive - sol.final_time) / sol.final_time if math.isfinite(t_arrive) else float("inf")
         return {"max_rel_error": max(worst, t_err), "state_rel_error": worst, "final_time_rel_error": t_err,
                 "replayed_final_time_s": t_arrive, "phases": per_phase}

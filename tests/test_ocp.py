@@ -109,5 +109,5 @@ def test_brachistochrone_matches_the_cycloid(xf, yf):
     # energy: v = sqrt(2 g y) along the optimum
     sol = res.solution.phases[0]
     assert np.allclose(sol.x[2], np.sqrt(2 * g * np.maximum(sol.x[1], 0.0)), atol=1e-4)
-    errors = phase_errors(lambda xx, uu: np.asarray(f(xx, uu, [xf, yf])).ravel(), sol, np.ones(3) * 1e-3)
+    errors = phase_errors(lambda xx, uu: f(xx, uu, [xf, yf]), sol, np.ones(3) * 1e-3)
     assert errors.max() < 1e-5

@@ -1,8 +1,9 @@
 """Collocation error and mesh refinement.
 
-The error of an interval is the largest difference between its state polynomial and an accurate
-integration (scipy DOP853, rtol 1e-11) of the dynamics from the interval's start state under the
-interval's control polynomial, relative to the largest magnitude the state takes in the phase.
+The error of an interval is the largest difference between its state polynomial and the integral
+of the dynamics along the state and control polynomials from the interval's start state (Gauss
+quadrature of a higher degree than the collocation's), relative to the largest magnitude the state
+takes in the phase.
 Refinement splits each interval whose error exceeds the tolerance into
 ``ceil((error/tol)^(1/(K+1)))`` (2 to 4) equal parts, since the error of degree-K collocation falls as
 h^(K+1); the NLP is rebuilt on the new mesh and warm-started from the interpolated solution.
@@ -10,44 +11,60 @@ h^(K+1); the NLP is rebuilt on the new mesh and warm-started from the interpolat
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .solution import PhaseSolution, Solution
 
 
+@functools.lru_cache(maxsize=16)
+def _gauss_integration(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes g on [0, 1], weights w, and Q with ``integral_0^g_q f = sum_m Q[q, m] f(g_m)``
+    (exact for polynomials of degree < ``points``)."""
+    x, w = np.polynomial.legendre.leggauss(points)
+    g, w = 0.5 * (x + 1.0), 0.5 * w
+    q = np.zeros((points, points))
+    for m in range(points):
+        basis = np.poly1d([1.0])
+        for r in range(points):
+            if r != m:
+                basis *= np.poly1d([1.0, -g[r]]) / (g[m] - g[r])
+        integral = basis.integ()
+        q[:, m] = integral(g) - integral(0.0)
+    return g, w, q
+
+
 def phase_errors(dynamics: Callable[[np.ndarray, np.ndarray], np.ndarray], sol: PhaseSolution,
-                 state_floor: np.ndarray, samples: int = 6) -> np.ndarray:
+                 state_floor: np.ndarray, extra_points: int = 3) -> np.ndarray:
     """Relative collocation error of every interval of a solved phase.
 
-    ``dynamics(x, u) -> xdot`` with the parameters bound; ``state_floor`` the smallest magnitude used
-    to make a state's error relative (its scale).
+    On each interval the dynamics are evaluated along the state and control polynomials at K + 3
+    Gauss-Legendre points and integrated from the interval's start state by Gauss quadrature (exact
+    to a degree three above the collocation's); the error is the largest difference between that
+    integral and the state polynomial, at the Gauss points and at the interval's end, relative to the
+    largest magnitude the state takes in the phase (at least ``state_floor``). All intervals are
+    evaluated in one batched call of ``dynamics(X, U) -> Xdot`` (arrays of shape (n, points)).
     """
     denom = np.maximum(np.abs(sol.x).max(axis=1), state_floor)
     b = sol.breaks
-    errors = np.zeros(sol.fractions.size)
-    for i in range(sol.fractions.size):
-        t0, t1 = b[i], b[i + 1]
-        if t1 <= t0:
-            continue
-        x0 = sol.x[:, i * sol.degree]
-
-        def f(t: float, x: np.ndarray) -> np.ndarray:
-            return dynamics(x, sol.controls_at(np.array([t]))[:, 0])
-
-        t_eval = np.linspace(t0, t1, samples)
-        res = solve_ivp(f, (t0, t1), x0, method="DOP853", rtol=1e-11, atol=1e-12 * denom, t_eval=t_eval)
-        if not res.success or res.y.shape[1] != samples:
-            errors[i] = np.inf
-            continue
-        poly = sol.states_at(t_eval)
-        errors[i] = float(np.max(np.abs(res.y - poly) / denom[:, None]))
-    return errors
+    h = np.diff(b)
+    n_int = h.size
+    g, w, q = _gauss_integration(sol.degree + extra_points)
+    t = (b[:-1, None] + h[:, None] * g[None, :]).ravel()
+    x_poly = sol.states_at(t).reshape(-1, n_int, g.size)
+    f = np.asarray(dynamics(sol.states_at(t), sol.controls_at(t)), float).reshape(-1, n_int, g.size)
+    x0 = sol.x[:, ::sol.degree][:, :n_int]
+    x_int = x0[:, :, None] + h[None, :, None] * np.einsum("inm,qm->inq", f, q)
+    x_end = x0 + h[None, :] * np.einsum("inm,m->in", f, w)
+    poly_end = sol.x[:, sol.degree::sol.degree][:, :n_int]
+    err = np.maximum(np.max(np.abs(x_int - x_poly), axis=2), np.abs(x_end - poly_end)) / denom[:, None]
+    err = np.where(np.isfinite(err), err, np.inf)
+    return np.where(h > 0.0, err.max(axis=0), 0.0)
 
 
 def refined_mesh(mesh: Mesh, errors: np.ndarray, tol: float, max_intervals: int) -> Mesh:
@@ -84,25 +101,25 @@ class RefinementPass:
 
 
 def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, guess: object,
-                  dynamics_for: Callable[[int], Callable[[np.ndarray, np.ndarray], np.ndarray]],
                   tol: float = 1e-6, max_passes: int = 6, max_intervals: int = 120,
-                  ipopt_options: dict | None = None,
-                  transcription: Transcription | None = None
+                  ipopt_options: dict | None = None, transcription: Transcription | None = None,
+                  result: NLPResult | None = None
                   ) -> tuple[Transcription, NLPResult, list[RefinementPass], list[np.ndarray]]:
     """Solve, estimate the collocation error, refine and re-solve until the error is below ``tol``.
 
-    ``dynamics_for(k)`` gives phase k's numeric ``xdot(x, u)`` at ``params``. Returns the final
-    transcription (its solver reusable), the final result, the passes and the final interval errors.
-    Stops early if a solve fails (the caller inspects ``result.success``).
+    ``transcription``: an NLP already built on ``meshes`` (reused); ``result``: its solution at
+    ``params`` (then the first solve is skipped). Returns the final transcription (its solver
+    reusable), the final result, the passes and the final interval errors. Stops early if a solve
+    fails (the caller inspects ``result.success``).
     """
     passes: list[RefinementPass] = []
     current = transcription if transcription is not None else Transcription(ocp, meshes, ipopt_options)
     build_s = current.build_s if transcription is None else 0.0
-    result = current.solve(params, guess)  # type: ignore[arg-type]
+    if result is None:
+        result = current.solve(params, guess)  # type: ignore[arg-type]
     errs: list[np.ndarray] = []
     for index in range(max_passes + 1):
-        errs = [phase_errors(dynamics_for(k), ph, np.asarray(ocp.phases[k].state_scale, float) * 1e-3)
-                for k, ph in enumerate(result.solution.phases)]
+        errs = [interval_errors(ocp, k, ph, params) for k, ph in enumerate(result.solution.phases)]
         worst = [float(e.max()) for e in errs]
         passes.append(RefinementPass(index, [m.intervals for m in current.meshes], max(worst), worst,
                                      result.iterations, result.status, build_s, result.solve_s))
@@ -116,3 +133,9 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         build_s = current.build_s
         result = current.solve(params, previous, primal=True)
     return current, result, passes, errs
+
+
+def interval_errors(ocp: MultiphaseOCP, k: int, sol: PhaseSolution, params: np.ndarray) -> np.ndarray:
+    """:func:`phase_errors` of phase ``k`` of ``ocp`` at the parameters ``params``."""
+    ph = ocp.phases[k]
+    return phase_errors(lambda x, u: ph.dynamics(x, u, params), sol, np.asarray(ph.state_scale, float) * 1e-3)
