@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
+from .doe import SweepConfig, SweepReport, SweepSpec, compute_boundary, parse_vary, run_sweep
 from .egress import EgressSolver, SolveResult
-from .problems import Problem, load_problem
+from .problems import Problem, find_problem, load_problem
 from .vehicle import Vehicle
 
 
@@ -24,3 +26,28 @@ def solve_problem(name_or_path: str, vehicle_path: str | Path | None = None, val
     solver = EgressSolver(problem, problem.options(model_name))
     result = solver.solve(vehicle)
     return problem, vehicle, result, model_name
+
+
+def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 0, seed: int = 0,
+            mode: str = "optimal", model: str | None = None, vehicle: str | None = None,
+            values: dict[str, float] | None = None, out: str | Path | None = None, workers: int | None = None,
+            scheduler: str | None = None, dask_local: int | None = None, timeout_s: float | None = None,
+            boundary: bool = True, progress: bool = True) -> tuple[Path, SweepReport, list[dict]]:
+    """Run (or resume) a sweep and its feasibility boundary; every argument checked before any work.
+
+    Returns (output folder, report, boundary rows). ``workers`` defaults to the number of cores.
+    """
+    path = str(find_problem(problem))
+    base = load_problem(path)
+    fixed = tuple(sorted((values or {}).items()))
+    if fixed:
+        base.with_values(dict(fixed))
+    factors = [parse_vary(v, design) for v in vary]
+    spec = SweepSpec(SweepConfig(path, model, vehicle, fixed, mode, timeout_s), factors, design, samples, seed)
+    spec.validate()
+    folder = Path(out) if out else Path("results") / "doe" / base.name
+    n_workers = workers if workers is not None else (os.cpu_count() or 1)
+    report = run_sweep(spec, folder, workers=n_workers, scheduler=scheduler, dask_local=dask_local,
+                       progress=progress)
+    rows = compute_boundary(spec, folder) if boundary and not report.interrupted else []
+    return folder, report, rows

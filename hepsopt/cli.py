@@ -73,6 +73,46 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_doe(args: argparse.Namespace) -> int:
+    from .api import run_doe
+    from .doe_report import write_reports
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers {args.workers}: allowed >= 1")
+    if args.dask_local is not None and args.dask_local < 1:
+        raise InputError(f"--dask-local {args.dask_local}: allowed >= 1")
+    if args.timeout_s is not None and not args.timeout_s > 0:
+        raise InputError(f"--timeout-s {args.timeout_s:g}: allowed > 0")
+    out, report, boundary = run_doe(
+        args.problem, args.vary, design=args.design, samples=args.samples, seed=args.seed, mode=args.mode,
+        model=args.model, vehicle=args.vehicle, values=_parse_sets(args.set), out=args.out, workers=args.workers,
+        scheduler=args.scheduler, dask_local=args.dask_local, timeout_s=args.timeout_s,
+        boundary=not args.no_boundary)
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(report.counts.items())) or "none new"
+    rate = report.done / report.elapsed_s if report.elapsed_s > 0 else 0.0
+    print(f"doe: {report.total} points ({report.skipped} already done, {report.done} run: {counts}) in "
+          f"{report.elapsed_s:.1f} s, {rate:.2f} points/s")
+    if report.interrupted:
+        print(f"doe: interrupted; {report.skipped + report.done} points are in {out}/doe.sqlite: run the same "
+              "command again to resume", file=sys.stderr)
+        return 130
+    for b in boundary:
+        group = f", {b['group_value']:g}" if b["group_value"] is not None else ""
+        mu = f"{b['friction_min']:.3f}" if b["friction_min"] is not None else "none"
+        print(f"least friction at {b['slipway_angle_deg']:g} deg{group}: {mu} ({b['status']})")
+    paths = write_reports(out)
+    print(f"wrote {out}/doe.sqlite, " + ", ".join(p.name for p in paths))
+    return 0
+
+
+def cmd_doe_report(args: argparse.Namespace) -> int:
+    from .doe_report import write_reports
+
+    paths = write_reports(args.directory)
+    print(f"wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from .calibrate import GROUPS, calibrate, write_vehicle
     from .vehicle import load_vehicle
@@ -142,6 +182,30 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a vehicle or problem parameter by its TOML name, e.g. slipway_angle_deg=12")
     p.add_argument("--out", help="output folder (default results/solve/<problem>/)")
     p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("doe", help="sweep a problem over vehicle and problem parameters (resumable)")
+    p.add_argument("problem", help="problem name or TOML path")
+    p.add_argument("--vary", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                   help="a swept parameter: START:STOP:COUNT (ends included), A,B,C, or LOW:HIGH for lhs/sobol")
+    p.add_argument("--design", default="grid", choices=["grid", "lhs", "sobol"])
+    p.add_argument("--samples", type=int, default=0, help="number of points of an lhs or sobol design")
+    p.add_argument("--seed", type=int, default=0, help="seed of an lhs or sobol design")
+    p.add_argument("--mode", default="optimal", choices=["optimal", "replay"],
+                   help="optimal: solve the OCP at every point; replay: simulate the full-envelope law only")
+    p.add_argument("--model", default=None, choices=["consistent", "paper", "printed"])
+    p.add_argument("--vehicle", help="vehicle TOML (default: the problem's)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="a fixed parameter value")
+    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
+    p.add_argument("--dask-local", type=int, default=None, metavar="N", help="start a local Dask cluster of N workers")
+    p.add_argument("--timeout-s", type=float, default=None, help="record a point as timeout past this many seconds")
+    p.add_argument("--no-boundary", action="store_true", help="skip the bisection of the feasibility boundary")
+    p.add_argument("--out", help="output folder (default results/doe/<problem>/)")
+    p.set_defaults(func=cmd_doe)
+
+    p = sub.add_parser("doe-report", help="redraw a sweep's CSV, maps and summary from its database")
+    p.add_argument("directory")
+    p.set_defaults(func=cmd_doe_report)
 
     p = sub.add_parser("calibrate", help="fit the parameters the paper does not print")
     p.add_argument("--group", action="append", help="fit only this group (transition, land, water)")

@@ -74,8 +74,10 @@ def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
 class EgressSolver:
     """A problem's NLP, built once and re-solved at many parameter values."""
 
-    def __init__(self, problem: Problem, options: ModelOptions | None = None):
+    def __init__(self, problem: Problem, options: ModelOptions | None = None, time_limit_s: float | None = None):
+        """``time_limit_s``: IPOPT's wall-clock limit for each NLP solve (None: no limit)."""
         self.problem = problem
+        self.time_limit_s = time_limit_s
         self.options = options if options is not None else problem.options()
         self.eps = float(problem.solver["smoothing"])
         self.phases = [mission.mission_phase(name, self.options, self.eps) for name in problem.phases]
@@ -133,7 +135,11 @@ class EgressSolver:
             control_regularization=float(self.problem.solver["regularization"]))
 
     def _ipopt(self) -> dict[str, Any]:
-        return {"max_iter": int(self.problem.solver["max_iter"]), "tol": float(self.problem.solver["tol"])}
+        solver = self.problem.solver
+        opts: dict[str, Any] = {"max_iter": int(solver["max_iter"]), "tol": float(solver["tol"])}
+        if self.time_limit_s is not None:
+            opts["max_wall_time"] = float(self.time_limit_s)
+        return opts
 
     # --- the envelope law: guess, bound and feasibility check --------------------------------------
     def envelope(self, p: np.ndarray) -> EnvelopeRun:

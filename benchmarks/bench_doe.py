@@ -1,0 +1,78 @@
+"""DOE throughput: points per second of a 100-point sweep (10 slipway angles x 10 frictions) with 1 and
+2 worker processes, and the speed-up of re-solving the parametric NLP over building one NLP per point.
+
+    python benchmarks/bench_doe.py [--points 100] [--rebuild-points 5] [problem ...]
+
+Targets (issue 4, this 2-core machine): >= 20 points/s for paper_transition; re-solving >= 5x faster
+than rebuilding. Every number printed is measured in this run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import tempfile
+import time
+
+from hepsopt.api import run_doe
+from hepsopt.doe import grid_design, parse_vary
+from hepsopt.egress import EgressSolver
+from hepsopt.problems import load_problem
+
+RANGES = {"paper_transition": ("slipway_angle_deg=8:12", "friction=0.4:0.9"),
+          "min_time_egress": ("slipway_angle_deg=5:15", "friction=0.4:0.9")}
+
+
+def vary_flags(name: str, points: int) -> list[str]:
+    n = max(1, round(math.sqrt(points)))
+    return [f"{r}:{n}" for r in RANGES[name]]
+
+
+def sweep_rate(name: str, points: int, workers: int) -> tuple[float, dict[str, int]]:
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        _, rep, _ = run_doe(name, vary_flags(name, points), workers=workers, out=out, boundary=False,
+                            progress=False)
+        return rep.done / (time.perf_counter() - t0), rep.counts
+
+
+def rebuild_vs_resolve(name: str, n: int) -> tuple[float, float]:
+    """Median seconds per point: a new solver (build + cold solve) at each point, and one solver re-solved
+    (warm) along the same points."""
+    base = load_problem(name)
+    points = grid_design([parse_vary(f) for f in vary_flags(name, n * n)])[:n]
+    rebuild = []
+    for pt in points:
+        pb = base.with_values(pt)
+        t0 = time.perf_counter()
+        EgressSolver(pb).solve(pb.vehicle(), pb)
+        rebuild.append(time.perf_counter() - t0)
+    solver = EgressSolver(base)
+    solver.solve(base.vehicle(), base)
+    resolve = []
+    for pt in points:
+        pb = base.with_values(pt)
+        t0 = time.perf_counter()
+        solver.solve(pb.vehicle(), pb)
+        resolve.append(time.perf_counter() - t0)
+    return statistics.median(rebuild), statistics.median(resolve)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("problems", nargs="*", default=["paper_transition", "min_time_egress"])
+    parser.add_argument("--points", type=int, default=100)
+    parser.add_argument("--rebuild-points", type=int, default=5)
+    args = parser.parse_args()
+    print(f"{'problem':<18} {'pts/s 1 worker':>15} {'pts/s 2 workers':>16} {'2w/1w':>6} "
+          f"{'rebuild s/pt':>13} {'re-solve s/pt':>14} {'speed-up':>9}  statuses")
+    for name in args.problems:
+        r1, c1 = sweep_rate(name, args.points, 1)
+        r2, _ = sweep_rate(name, args.points, 2)
+        rb, rs = rebuild_vs_resolve(name, args.rebuild_points)
+        print(f"{name:<18} {r1:>15.2f} {r2:>16.2f} {r2 / r1:>6.2f} {rb:>13.2f} {rs:>14.3f} {rb / rs:>8.1f}x  {c1}")
+
+
+if __name__ == "__main__":
+    main()

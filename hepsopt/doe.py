@@ -1,0 +1,678 @@
+"""Design of experiments: a problem solved (or replayed) at many vehicle and problem parameter values.
+
+A sweep is a :class:`SweepConfig` (problem, model, vehicle, fixed values, mode) and a list of points
+from a design (:func:`grid_design`, :func:`sample_design`) over :class:`Factor` s, any numeric
+vehicle or problem parameter by its TOML name (units in the names), plus ``payload_kg`` (the mass
+above the curb mass). Points are ordered so that neighbours follow each other
+(:func:`order_points`); every worker process builds the parametric NLP once and re-solves it at
+each point it is given, warm-started from the nearest point it has already solved. The same task
+function (:func:`run_point`, parameters in, numbers out: never a CasADi object) runs in this process,
+in a pool of processes or on a Dask cluster. Every finished point goes at once into a SQLite store
+(:class:`Store`) in the output folder; re-running the sweep skips the points already there.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import os
+import sqlite3
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import HepsoptError, InfeasibleError, InputError, SolverError
+from .problems import PROBLEM_FIELDS, Problem, check_problem_value, load_problem
+from .vehicle import FIELDS, check_value
+
+#: a factor that is not a field: the payload, mass = curb mass + payload
+PAYLOAD = "payload_kg"
+MODES = ("optimal", "replay")
+DESIGNS = ("grid", "lhs", "sobol")
+#: the numbers recorded for every point (SI units)
+METRICS = ("objective", "final_time_s", "final_speed_m_s", "energy_J", "peak_power_W", "peak_traction_use",
+           "min_normal_load_N", "verification_error", "collocation_error", "iterations", "build_s", "solve_s",
+           "total_s")
+
+
+# --- factors and designs ------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Factor:
+    """A swept parameter: grid values, or the range [low, high] of a sampling design."""
+
+    name: str
+    values: tuple[float, ...]
+    low: float
+    high: float
+
+
+def _check_factor_value(name: str, value: float, where: str) -> float:
+    if name in PROBLEM_FIELDS:
+        return check_problem_value(name, value, where)
+    if name == PAYLOAD:
+        if not math.isfinite(value) or not 0.0 <= value <= 4950.0:
+            raise InputError(f"{where}: {PAYLOAD} = {value:g} is out of range: allowed 0 to 4950 kg")
+        return value
+    return check_value(name, value, where)
+
+
+def parse_vary(text: str, design: str = "grid") -> Factor:
+    """``NAME=START:STOP:COUNT`` (both ends included), ``NAME=A,B,C`` or, for a sampling design,
+    ``NAME=LOW:HIGH``; every value checked against the parameter's allowed range."""
+    where = f"--vary {text}"
+    name, sep, spec = text.partition("=")
+    name = name.strip()
+    if not sep or not name or not spec.strip():
+        raise InputError(f"{where}: expected NAME=START:STOP:COUNT or NAME=A,B,C")
+    if name not in FIELDS and name not in PROBLEM_FIELDS and name != PAYLOAD:
+        raise InputError(f"{where}: unknown parameter '{name}' (allowed: a vehicle field, see `hepsopt list`, "
+                         f"{PAYLOAD}, or {', '.join(PROBLEM_FIELDS)})")
+    try:
+        if ":" in spec:
+            parts = [p.strip() for p in spec.split(":")]
+            if design == "grid":
+                if len(parts) != 3:
+                    raise InputError(f"{where}: a grid range is START:STOP:COUNT")
+                start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
+                if count < 1:
+                    raise InputError(f"{where}: empty range (COUNT = {count}, allowed >= 1)")
+                if count > 1 and start == stop:
+                    raise InputError(f"{where}: empty range (START = STOP with COUNT = {count})")
+                values = tuple(float(v) for v in np.linspace(start, stop, count))
+            else:
+                if len(parts) != 2:
+                    raise InputError(f"{where}: a {design} design takes a range LOW:HIGH")
+                low, high = float(parts[0]), float(parts[1])
+                if not low < high:
+                    raise InputError(f"{where}: empty range (LOW = {low:g} must be below HIGH = {high:g})")
+                values = (low, high)
+        else:
+            if design != "grid":
+                raise InputError(f"{where}: a {design} design takes a range LOW:HIGH")
+            values = tuple(float(v) for v in spec.split(",") if v.strip())
+            if not values:
+                raise InputError(f"{where}: empty list")
+    except ValueError:
+        raise InputError(f"{where}: '{spec}' is not START:STOP:COUNT or a list of numbers") from None
+    checked = tuple(_check_factor_value(name, v, f"--vary {name}") for v in values)
+    return Factor(name, checked if design == "grid" else (), min(checked), max(checked))
+
+
+def grid_design(factors: list[Factor]) -> list[dict[str, float]]:
+    """Every combination of the factors' values, in serpentine order (each point a neighbour of the last:
+    the inner factors run forth and back)."""
+    def serpentine(k: int) -> list[tuple[float, ...]]:
+        if k == len(factors):
+            return [()]
+        inner = serpentine(k + 1)
+        out = []
+        for i, v in enumerate(factors[k].values):
+            out += [(v, *rest) for rest in (inner if i % 2 == 0 else inner[::-1])]
+        return out
+    return [dict(zip([f.name for f in factors], combo, strict=True)) for combo in serpentine(0)]
+
+
+def sample_design(factors: list[Factor], design: str, samples: int, seed: int) -> list[dict[str, float]]:
+    """A Latin hypercube or scrambled Sobol design (scipy.stats.qmc) of ``samples`` points, ordered by
+    :func:`order_points`."""
+    from scipy.stats import qmc
+
+    d = len(factors)
+    engine = qmc.LatinHypercube(d=d, seed=seed) if design == "lhs" else qmc.Sobol(d=d, scramble=True, seed=seed)
+    if design == "sobol":
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Sobol's balance warning for a count that is not a power of 2
+            unit = engine.random(samples)
+    else:
+        unit = engine.random(samples)
+    low = np.array([f.low for f in factors])
+    high = np.array([f.high for f in factors])
+    pts = qmc.scale(unit, low, high)
+    points = [dict(zip([f.name for f in factors], map(float, row), strict=True)) for row in pts]
+    return order_points(points, factors)
+
+
+def normalised(point: dict[str, float], factors: list[Factor]) -> np.ndarray:
+    """The point's coordinates scaled to [0, 1] by each factor's range."""
+    return np.array([(point[f.name] - f.low) / (f.high - f.low) if f.high > f.low else 0.0 for f in factors])
+
+
+def order_points(points: list[dict[str, float]], factors: list[Factor]) -> list[dict[str, float]]:
+    """Greedy nearest-neighbour chain from the point nearest the lower corner (normalised coordinates)."""
+    if len(points) < 3:
+        return list(points)
+    z = np.array([normalised(p, factors) for p in points])
+    left = set(range(len(points)))
+    i = int(np.argmin(np.linalg.norm(z, axis=1)))
+    order = [i]
+    left.remove(i)
+    while left:
+        rest = np.array(sorted(left))
+        i = int(rest[np.argmin(np.linalg.norm(z[rest] - z[i], axis=1))])
+        order.append(i)
+        left.remove(i)
+    return [points[k] for k in order]
+
+
+def point_key(point: dict[str, float]) -> str:
+    """The identity of a point in the store: its values by name, to 12 significant digits."""
+    return json.dumps({k: float(f"{v:.12g}") for k, v in sorted(point.items())}, sort_keys=True)
+
+
+# --- the sweep configuration and one point --------------------------------------------------------------
+@dataclass(frozen=True)
+class SweepConfig:
+    """What every point shares: the problem (file path), model, vehicle file, fixed values and mode."""
+
+    problem: str
+    model: str | None = None
+    vehicle: str | None = None
+    fixed: tuple[tuple[str, float], ...] = ()
+    mode: str = "optimal"
+    timeout_s: float | None = None
+
+    def key(self) -> str:
+        """A hash of the configuration and of the problem file's content (resuming needs the same)."""
+        text = Path(self.problem).read_text() if Path(self.problem).is_file() else self.problem
+        data = {**asdict(self), "problem_text": text, "timeout_s": None}
+        return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    def problem_at(self, point: dict[str, float]) -> Problem:
+        """The problem with the fixed values and the point's values applied (validated)."""
+        base = load_problem(self.problem)
+        values = dict(self.fixed)
+        values.update(point)
+        if PAYLOAD in values:
+            payload = values.pop(PAYLOAD)
+            curb = values.get("curb_mass_kg", base.vehicle(self.vehicle).curb_mass_kg)
+            values["mass_kg"] = curb + payload
+        return base.with_values(values)
+
+
+@dataclass
+class PointResult:
+    """One point's outcome (SI units); ``status`` optimal | infeasible | failed | timeout | invalid."""
+
+    key: str
+    inputs: dict[str, float]
+    status: str
+    message: str = ""
+    metrics: dict[str, float | None] = field(default_factory=dict)
+    worker: str = ""
+
+
+class _WorkerState:
+    """Per process: one solver per sweep configuration and the points it has solved."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()  # IPOPT is not thread-safe: one solve at a time in a process
+        self.solvers: dict[str, Any] = {}
+        self.solved: dict[str, list[tuple[np.ndarray, Any]]] = {}
+
+
+_STATE = _WorkerState()
+#: how many solved points a worker keeps for warm starts
+WARM_CACHE = 64
+
+
+def run_point(config: SweepConfig, point: dict[str, float], coords: list[float]) -> PointResult:
+    """Solve (mode optimal) or replay (mode replay) one point; never raises for a known failure.
+
+    ``coords``: the point's normalised coordinates, to find the nearest solved point for a warm start.
+    """
+    with _STATE.lock:
+        return _run_point(config, point, np.asarray(coords, float))
+
+
+def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> PointResult:
+    from .egress import EgressSolver, parameter_vector
+
+    key = point_key(point)
+    worker = f"{os.uname().nodename}:{os.getpid()}"
+    t0 = time.perf_counter()
+    try:
+        problem = config.problem_at(point)
+        vehicle = problem.vehicle(config.vehicle)
+        cfg = config.key()
+        solver = _STATE.solvers.get(cfg)
+        if solver is None:
+            solver = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
+            _STATE.solvers[cfg] = solver
+        if config.mode == "replay":
+            metrics = replay_metrics(solver, parameter_vector(vehicle, problem))
+        else:
+            cache = _STATE.solved.setdefault(cfg, [])
+            start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
+            res = solver.solve(vehicle, problem, start=start)
+            cache.append((z, res))
+            del cache[:-WARM_CACHE]
+            metrics = solve_metrics(res)
+        status, message = "optimal", ""
+        if config.timeout_s is not None and time.perf_counter() - t0 > config.timeout_s:
+            status, message = "timeout", f"took {time.perf_counter() - t0:.1f} s > --timeout-s {config.timeout_s:g}"
+    except InfeasibleError as exc:
+        status, message, metrics = "infeasible", str(exc), {}
+    except SolverError as exc:
+        timed_out = "WallTime" in str(exc)
+        status, message, metrics = ("timeout" if timed_out else "failed"), str(exc), {}
+    except InputError as exc:
+        status, message, metrics = "invalid", str(exc), {}
+    except Exception as exc:  # noqa: BLE001  (a sweep records an unexpected failure and goes on)
+        status, message, metrics = "failed", f"{type(exc).__name__}: {exc}", {}
+    metrics.setdefault("total_s", time.perf_counter() - t0)
+    return PointResult(key, dict(point), status, message, metrics, worker)
+
+
+def solve_metrics(res: Any) -> dict[str, float | None]:
+    """The recorded numbers of a solve (SI)."""
+    from .solution_report import summary_rows
+
+    s = summary_rows(res, tuple(ph.name for ph in res.solution.phases))
+    return {"objective": res.objective, "final_time_s": res.final_time_s, "final_speed_m_s": s["final_speed_m_s"],
+            "energy_J": res.energy_J, "peak_power_W": s["peak_shaft_power_W"],
+            "peak_traction_use": s["peak_traction_use"], "min_normal_load_N": s["min_axle_load_N"],
+            "verification_error": res.verification.get("max_rel_error"),
+            "collocation_error": res.collocation_error, "iterations": res.iterations,
+            "build_s": res.timing.get("build_s"), "solve_s": res.timing.get("solve_s"),
+            "total_s": res.timing.get("total_s")}
+
+
+def replay_metrics(solver: Any, p: np.ndarray) -> dict[str, float | None]:
+    """The recorded numbers of the full-envelope law (the paper's policy) simulated forward."""
+    t0 = time.perf_counter()
+    run = solver.envelope(p)
+    if run.stalled:
+        raise InfeasibleError(f"infeasible: {run.diagnosis}")
+    power, traction, loads = [], [], []
+    for mp, traj in zip(solver.phases, run.trajectories, strict=True):
+        x = np.vstack([traj.states[n] for n in ("s", "v", "E_batt")])
+        u = np.asarray(mp.policy(x, p))
+        out = dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)), strict=True))
+        power.append(float(np.max(out["P_shaft"])))
+        if "traction_use" in out:
+            traction.append(float(np.max(out["traction_use"][1:])))
+            loads.append(float(np.min(np.minimum(out["N_front"], out["N_rear"]))))
+    last = run.trajectories[-1]
+    return {"objective": run.final_time_s, "final_time_s": run.final_time_s, "final_speed_m_s": float(last.v[-1]),
+            "energy_J": float(last.states["E_batt"][-1]), "peak_power_W": max(power),
+            "peak_traction_use": max(traction) if traction else None,
+            "min_normal_load_N": min(loads) if loads else None, "verification_error": None,
+            "collocation_error": None, "iterations": 0, "build_s": 0.0, "solve_s": time.perf_counter() - t0,
+            "total_s": time.perf_counter() - t0}
+
+
+# --- the store --------------------------------------------------------------------------------------------
+class Store:
+    """SQLite in the output folder (``doe.sqlite``): the sweep's configuration and one row per point,
+    written and committed as soon as the point is finished."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.db = sqlite3.connect(self.path)
+        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+        cols = ", ".join(f"{m} REAL" for m in METRICS)
+        self.db.execute(f"CREATE TABLE IF NOT EXISTS points (key TEXT PRIMARY KEY, seq INTEGER, inputs TEXT, "
+                        f"status TEXT, message TEXT, {cols}, worker TEXT, finished_at REAL)")
+        self.db.execute("CREATE TABLE IF NOT EXISTS boundary (key TEXT PRIMARY KEY, slipway_angle_deg REAL, "
+                        "group_value REAL, friction_min REAL, status TEXT, evaluations INTEGER)")
+        self.db.commit()
+
+    def meta(self) -> dict[str, Any]:
+        """The stored configuration (empty for a new store)."""
+        return {k: json.loads(v) for k, v in self.db.execute("SELECT key, value FROM meta")}
+
+    def set_meta(self, values: dict[str, Any]) -> None:
+        """Record configuration values."""
+        self.db.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)",
+                            [(k, json.dumps(v, default=str)) for k, v in values.items()])
+        self.db.commit()
+
+    def done_keys(self) -> set[str]:
+        """Keys of the points already recorded."""
+        return {r[0] for r in self.db.execute("SELECT key FROM points")}
+
+    def add(self, result: PointResult, seq: int) -> None:
+        """Record one point (and commit)."""
+        values = [result.metrics.get(m) for m in METRICS]
+        self.db.execute(f"INSERT OR REPLACE INTO points VALUES (?, ?, ?, ?, ?, {', '.join('?' * len(METRICS))}, ?, ?)",
+                        [result.key, seq, json.dumps(result.inputs), result.status, result.message,
+                         *[None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
+                           for v in values], result.worker, time.time()])
+        self.db.commit()
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Every point as a dict: inputs by name, status, message, metrics, worker."""
+        cur = self.db.execute("SELECT * FROM points ORDER BY seq")
+        names = [d[0] for d in cur.description]
+        out = []
+        for row in cur:
+            r = dict(zip(names, row, strict=True))
+            r.update(json.loads(r.pop("inputs")))
+            out.append(r)
+        return out
+
+    def set_boundary(self, rows: list[dict[str, Any]]) -> None:
+        """Replace the feasibility boundary table."""
+        self.db.execute("DELETE FROM boundary")
+        self.db.executemany("INSERT INTO boundary VALUES (?, ?, ?, ?, ?, ?)",
+                            [(json.dumps([r["slipway_angle_deg"], r["group_value"]]), r["slipway_angle_deg"],
+                              r["group_value"], r["friction_min"], r["status"], r["evaluations"]) for r in rows])
+        self.db.commit()
+
+    def boundary(self) -> list[dict[str, Any]]:
+        """The feasibility boundary rows."""
+        cur = self.db.execute("SELECT slipway_angle_deg, group_value, friction_min, status, evaluations FROM boundary "
+                              "ORDER BY group_value, slipway_angle_deg")
+        names = [d[0] for d in cur.description]
+        return [dict(zip(names, r, strict=True)) for r in cur]
+
+    def close(self) -> None:
+        """Close the database."""
+        self.db.close()
+
+    def __enter__(self) -> Store:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+# --- executors ----------------------------------------------------------------------------------------------
+Task = tuple[SweepConfig, dict[str, float], list[float]]
+
+
+def _serial(tasks: Iterable[Task]) -> Iterator[PointResult]:
+    for config, point, coords in tasks:
+        yield run_point(config, point, coords)
+
+
+def _process_pool(tasks: list[Task], workers: int) -> Iterator[PointResult]:
+    import multiprocessing as mp
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    pending: set[Future] = set()
+    it = iter(tasks)
+    try:
+        for task in itertools.islice(it, 2 * workers):
+            pending.add(pool.submit(run_point, *task))
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield fut.result()
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending.add(pool.submit(run_point, *nxt))
+    finally:
+        for fut in pending:
+            fut.cancel()
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _dask(tasks: list[Task], scheduler: str | None, local_workers: int | None) -> Iterator[PointResult]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError("--scheduler/--dask-local need dask.distributed: pip install 'hepsopt[dask]'") from None
+    cluster = None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    else:
+        cluster = LocalCluster(n_workers=int(local_workers or 1), threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=":0")
+        client = Client(cluster)
+    try:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or int(local_workers or 1))
+        it = iter(tasks)
+        futures = [client.submit(run_point, *t, pure=False) for t in itertools.islice(it, 2 * n_workers)]
+        queue = as_completed(futures)
+        for fut in queue:
+            yield fut.result()
+            nxt = next(it, None)
+            if nxt is not None:
+                queue.add(client.submit(run_point, *nxt, pure=False))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+# --- the sweep ----------------------------------------------------------------------------------------------
+@dataclass
+class SweepSpec:
+    """A sweep as the command line states it."""
+
+    config: SweepConfig
+    factors: list[Factor]
+    design: str = "grid"
+    samples: int = 0
+    seed: int = 0
+
+    def points(self) -> list[dict[str, float]]:
+        """The design's points, neighbours in sequence."""
+        if self.design == "grid":
+            return grid_design(self.factors)
+        return sample_design(self.factors, self.design, self.samples, self.seed)
+
+    def validate(self) -> None:
+        """Check every point's values before any work starts (one-line errors)."""
+        if not self.factors:
+            raise InputError("doe: give at least one --vary NAME=START:STOP:COUNT")
+        names = [f.name for f in self.factors]
+        if len(set(names)) != len(names):
+            raise InputError(f"--vary: a parameter is given twice ({', '.join(names)})")
+        if PAYLOAD in names and "mass_kg" in names:
+            raise InputError(f"--vary: {PAYLOAD} and mass_kg both set the mass; vary one of them")
+        if self.config.mode not in MODES:
+            raise InputError(f"--mode {self.config.mode}: allowed {', '.join(MODES)}")
+        if self.design not in DESIGNS:
+            raise InputError(f"--design {self.design}: allowed {', '.join(DESIGNS)}")
+        if self.design != "grid" and not 1 <= self.samples <= 1_000_000:
+            raise InputError(f"--samples {self.samples}: allowed 1 to 1000000 for a {self.design} design")
+        load_problem(self.config.problem)
+        corners = [{f.name: v for f, v in zip(self.factors, combo, strict=True)}
+                   for combo in itertools.product(*[(f.low, f.high) for f in self.factors])]
+        for c in corners:
+            self.config.problem_at(c).vehicle(self.config.vehicle)
+
+
+@dataclass
+class SweepReport:
+    """What a sweep did."""
+
+    total: int
+    skipped: int
+    done: int
+    counts: dict[str, int]
+    elapsed_s: float
+    interrupted: bool = False
+
+
+class Progress:
+    """A progress line on stderr: points done, failures, rate and time left."""
+
+    def __init__(self, total: int, already: int, stream: Any = None):
+        self.total, self.already = total, already
+        self.done, self.failed = 0, 0
+        self.t0 = time.perf_counter()
+        self.stream = stream if stream is not None else sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._last = 0.0
+
+    def update(self, status: str) -> None:
+        """Count one finished point and redraw (at most 5 times a second, or every 10 % off a terminal)."""
+        self.done += 1
+        self.failed += status != "optimal"
+        now = time.perf_counter()
+        todo = self.total - self.already
+        step = max(1, todo // 10)
+        if self.done == todo or (self.tty and now - self._last > 0.2) or (not self.tty and self.done % step == 0):
+            self._last = now
+            rate = self.done / max(now - self.t0, 1e-9)
+            left = (todo - self.done) / rate if rate > 0 else float("inf")
+            width = 30
+            filled = int(width * (self.already + self.done) / max(self.total, 1))
+            line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.already + self.done}/{self.total} points, "
+                    f"{self.failed} not optimal, {rate:.2f} pts/s, {left:.0f} s left")
+            self.stream.write(("\r" + line) if self.tty else line + "\n")
+            if self.tty and self.done == todo:
+                self.stream.write("\n")
+            self.stream.flush()
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str | None = None,
+              dask_local: int | None = None, progress: bool = True,
+              on_result: Callable[[PointResult], None] | None = None) -> SweepReport:
+    """Run (or resume) a sweep into ``out/doe.sqlite``. Points already in the store are skipped; each
+    finished point is committed at once. Ctrl-C stops the sweep with every finished point kept."""
+    spec.validate()
+    out = Path(out)
+    store = Store(out / "doe.sqlite")
+    try:
+        meta = store.meta()
+        cfg_key = spec.config.key()
+        factor_names = [f.name for f in spec.factors]
+        if meta and (meta.get("config_key") != cfg_key or meta.get("factors") != factor_names):
+            raise InputError(f"{out}: holds a sweep of another problem, model, mode or factors "
+                             f"({meta.get('problem')}, {meta.get('mode')}, {', '.join(meta.get('factors', []))}); "
+                             "use another --out")
+        store.set_meta({"config_key": cfg_key, "problem": spec.config.problem, "model": spec.config.model,
+                        "vehicle": spec.config.vehicle, "fixed": dict(spec.config.fixed), "mode": spec.config.mode,
+                        "factors": factor_names, "design": spec.design, "samples": spec.samples, "seed": spec.seed,
+                        "ranges": {f.name: [f.low, f.high] for f in spec.factors}})
+        points = spec.points()
+        done = store.done_keys()
+        seq = {point_key(p): i for i, p in enumerate(points)}
+        todo = [p for p in points if point_key(p) not in done]
+        tasks: list[Task] = [(spec.config, p, normalised(p, spec.factors).tolist()) for p in todo]
+        bar = Progress(len(points), len(points) - len(todo)) if progress else None
+        counts: dict[str, int] = {}
+        t0 = time.perf_counter()
+        if scheduler or dask_local:
+            results = _dask(tasks, scheduler, dask_local)
+        elif workers > 1 and len(tasks) > 1:
+            results = _process_pool(tasks, workers)
+        else:
+            results = _serial(tasks)
+        interrupted = False
+        n = 0
+        try:
+            for res in results:
+                store.add(res, seq[res.key])
+                n += 1
+                counts[res.status] = counts.get(res.status, 0) + 1
+                if bar:
+                    bar.update(res.status)
+                if on_result:
+                    on_result(res)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            close = getattr(results, "close", None)
+            if close:
+                close()
+        return SweepReport(len(points), len(points) - len(todo), n, counts, time.perf_counter() - t0, interrupted)
+    finally:
+        store.close()
+
+
+def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
+    """Whether the problem has a solution at ``point`` (in this process, with the worker's warm starts)."""
+    coords = [point["slipway_angle_deg"] / 45.0, point["friction"] / 1.5]
+    res = run_point(config, point, coords)
+    if res.status == "invalid":
+        raise InputError(res.message)
+    if res.status in ("failed", "timeout"):
+        raise SolverError(f"the solve at {point_key(point)} {res.status}: {res.message}")
+    return res.status == "optimal"
+
+
+def friction_boundary(config: SweepConfig, angles: list[float], group: tuple[str, float] | None,
+                      grid_rows: list[dict[str, Any]], tol: float = 0.005) -> list[dict[str, Any]]:
+    """The least tyre-ground friction that lets the vehicle climb each slope, by bisection.
+
+    The bracket comes from the swept grid where it has both outcomes at that angle; otherwise it is
+    widened to the friction's allowed range (0.05 to 1.5). ``tol``: the bracket width at the end.
+    """
+    out = []
+    for angle in angles:
+        try:
+            out.append(_least_friction(config, angle, group, grid_rows, tol))
+        except HepsoptError as exc:
+            out.append({"slipway_angle_deg": angle, "group_value": group[1] if group else None,
+                        "friction_min": None, "status": f"not found: {exc}", "evaluations": 0})
+    return out
+
+
+def _least_friction(config: SweepConfig, angle: float, group: tuple[str, float] | None,
+                    grid_rows: list[dict[str, Any]], tol: float) -> dict[str, Any]:
+    spec = FIELDS["friction"]
+    base = {"slipway_angle_deg": angle}
+    if group is not None:
+        base[group[0]] = group[1]
+    rows = [r for r in grid_rows if math.isclose(r["slipway_angle_deg"], angle)
+            and (group is None or math.isclose(r[group[0]], group[1])) and r["status"] in ("optimal", "infeasible")]
+    ok = sorted(r["friction"] for r in rows if r["status"] == "optimal")
+    bad = sorted(r["friction"] for r in rows if r["status"] == "infeasible")
+    row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
+           "status": "", "evaluations": 0}
+    hi = ok[0] if ok else None
+    lo = max((b for b in bad if hi is None or b < hi), default=None)
+    if hi is None:
+        row["evaluations"] += 1
+        if not feasible_at(config, {**base, "friction": spec.high}):
+            return {**row, "status": f"infeasible at every friction up to {spec.high:g}"}
+        hi = spec.high
+    if lo is None:
+        row["evaluations"] += 1
+        if feasible_at(config, {**base, "friction": spec.low}):
+            return {**row, "friction_min": spec.low,
+                    "status": f"feasible down to the lowest allowed friction {spec.low:g}"}
+        lo = spec.low
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        row["evaluations"] += 1
+        if feasible_at(config, {**base, "friction": mid}):
+            hi = mid
+        else:
+            lo = mid
+    return {**row, "friction_min": hi, "status": f"bisection to {tol:g}"}
+
+
+def compute_boundary(spec: SweepSpec, out: str | Path) -> list[dict[str, Any]]:
+    """The feasibility boundary over the swept angles (and per value of a third factor), stored."""
+    names = [f.name for f in spec.factors]
+    if not ("slipway_angle_deg" in names and "friction" in names):
+        return []
+    store = Store(Path(out) / "doe.sqlite")
+    try:
+        rows = store.rows()
+        angles = sorted({float(r["slipway_angle_deg"]) for r in rows})
+        others = [n for n in names if n not in ("slipway_angle_deg", "friction")]
+        groups: list[tuple[str, float] | None] = [None]
+        if others:
+            groups = [(others[0], v) for v in sorted({float(r[others[0]]) for r in rows})]
+        if len(others) > 1:
+            return []  # a boundary over more than three factors is not drawn
+        config = spec.config
+        result: list[dict[str, Any]] = []
+        for g in groups:
+            result += friction_boundary(config, angles, g, rows)
+        store.set_boundary(result)
+        return result
+    finally:
+        store.close()

@@ -1,0 +1,188 @@
+"""Reports of a sweep, all drawn from its database: results.csv, heat maps and summary.md.
+
+``python -m hepsopt doe-report DIR`` redraws them from ``DIR/doe.sqlite`` alone.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .doe import METRICS, Store
+from .errors import InputError
+
+#: the maps drawn over angle x friction: metric, colour-bar label, factor to the plotted unit
+MAPS = (("final_time_s", "minimum egress time (s)", 1.0), ("energy_J", "battery energy (kJ)", 1e-3))
+
+
+def load(directory: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]]]:
+    """(meta, point rows, boundary rows) of the sweep in ``directory``."""
+    path = Path(directory) / "doe.sqlite"
+    if not path.is_file():
+        raise InputError(f"doe-report: no sweep database at {path}")
+    store = Store(path)
+    try:
+        return store.meta(), store.rows(), store.boundary()
+    finally:
+        store.close()
+
+
+def write_csv(meta: dict[str, Any], rows: list[dict[str, Any]], out: Path) -> Path:
+    """``results.csv``: the factors, the status, the metrics (SI) and the message, one row a point."""
+    path = out / "results.csv"
+    factors = meta.get("factors", [])
+    cols = [*factors, "status", *METRICS, "worker", "message"]
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow(["" if r.get(c) is None else r.get(c) for c in cols])
+    return path
+
+
+def _grid(rows: list[dict[str, Any]], metric: str, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    angles = np.array(sorted({float(r["slipway_angle_deg"]) for r in rows}))
+    frictions = np.array(sorted({float(r["friction"]) for r in rows}))
+    z = np.full((frictions.size, angles.size), np.nan)
+    for r in rows:
+        if r["status"] == "optimal" and r.get(metric) is not None:
+            i = int(np.argmin(np.abs(frictions - float(r["friction"]))))
+            j = int(np.argmin(np.abs(angles - float(r["slipway_angle_deg"]))))
+            z[i, j] = float(r[metric]) * scale
+    return angles, frictions, z
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    if centres.size == 1:
+        return np.array([centres[0] - 0.5, centres[0] + 0.5])
+    mid = 0.5 * (centres[1:] + centres[:-1])
+    return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
+
+
+def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[dict[str, Any]],
+              out: Path) -> list[Path]:
+    """Heat maps of the egress time and energy over angle x friction, one panel per value of a third
+    factor (the payload, say), with the feasibility boundary; grey cells are infeasible or failed."""
+    factors = meta.get("factors", [])
+    if "slipway_angle_deg" not in factors or "friction" not in factors or not rows:
+        return []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    others = [f for f in factors if f not in ("slipway_angle_deg", "friction")]
+    group = others[0] if len(others) == 1 else None
+    if len(others) > 1:
+        return []
+    values = sorted({float(r[group]) for r in rows}) if group else [None]
+    paths = []
+    title = f"{Path(str(meta.get('problem', ''))).stem} ({meta.get('mode', 'optimal')})"
+    for metric, label, scale in MAPS:
+        n = len(values)
+        fig, axes = plt.subplots(1, n, figsize=(4.6 * n + 1.0, 4.2), squeeze=False, sharey=True)
+        finite = [float(r[metric]) * scale for r in rows if r["status"] == "optimal" and r.get(metric) is not None]
+        vmin, vmax = (min(finite), max(finite)) if finite else (0.0, 1.0)
+        mesh = None
+        for ax, v in zip(axes[0], values, strict=True):
+            sub = [r for r in rows if group is None or math.isclose(float(r[group]), v)]
+            angles, frictions, z = _grid(sub, metric, scale)
+            ax.set_facecolor("0.82")
+            mesh = ax.pcolormesh(_edges(angles), _edges(frictions), np.ma.masked_invalid(z), cmap="viridis",
+                                 vmin=vmin, vmax=vmax, shading="flat")
+            for r in sub:
+                if r["status"] != "optimal":
+                    ax.plot(float(r["slipway_angle_deg"]), float(r["friction"]), "x", color="0.3", ms=6)
+            b = [row for row in boundary if group is None or (row["group_value"] is not None
+                                                              and math.isclose(row["group_value"], v))]
+            b = [row for row in b if row["friction_min"] is not None]
+            if b:
+                ax.plot([row["slipway_angle_deg"] for row in b], [row["friction_min"] for row in b], "o-",
+                        color="crimson", lw=2, ms=4, label="least friction to climb (bisection)")
+                ax.legend(loc="upper left", fontsize=7)
+            ax.set_xlabel("slipway angle (deg)")
+            ax.set_title(f"{group} = {v:g}" if group else title, fontsize=9)
+            ax.set_ylim(_edges(frictions)[0], _edges(frictions)[-1])
+        axes[0][0].set_ylabel("tyre-ground friction mu (-)")
+        fig.colorbar(mesh, ax=axes[0].tolist(), label=label)
+        fig.suptitle(f"{title}: {label}; x / grey = no solution", fontsize=10)
+        path = out / f"map_{metric}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _fmt(v: Any, digits: int = 4) -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
+
+
+def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[dict[str, Any]], out: Path) -> Path:
+    """``summary.md``: the configuration, the counts by status, the boundary table and the extremes."""
+    factors = meta.get("factors", [])
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    lines = [f"# Sweep of {Path(str(meta.get('problem', ''))).stem}", "",
+             f"- mode: {meta.get('mode')}, model: {meta.get('model') or 'as the problem file'}, design: "
+             f"{meta.get('design')}" + (f" ({meta.get('samples')} samples, seed {meta.get('seed')})"
+                                        if meta.get("design") != "grid" else ""),
+             "- factors: " + ", ".join(f"{n} {meta['ranges'][n][0]:g} to {meta['ranges'][n][1]:g}" for n in factors),
+             f"- fixed: {meta.get('fixed') or 'none'}",
+             f"- points: {len(rows)} (" + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) + ")", ""]
+    if boundary:
+        group = next((f for f in factors if f not in ("slipway_angle_deg", "friction")), None)
+        lines += ["## Feasibility boundary: least tyre-ground friction to climb", "",
+                  f"| slipway angle (deg) |{f' {group} |' if group else ''} least friction mu | how found | solves |",
+                  f"|---:|{'---:|' if group else ''}---:|---|---:|"]
+        for b in boundary:
+            cell = f" {b['group_value']:g} |" if group else ""
+            lines.append(f"| {b['slipway_angle_deg']:g} |{cell} {_fmt(b['friction_min'], 3)} | {b['status']} | "
+                         f"{b['evaluations']} |")
+        lines.append("")
+    ok = [r for r in rows if r["status"] == "optimal" and r.get("final_time_s") is not None]
+    if ok:
+        def where(r: dict[str, Any]) -> str:
+            return ", ".join(f"{n} = {_fmt(float(r[n]))}" for n in factors)
+        lines += ["## Extremes", "", "| quantity | value | at |", "|---|---:|---|"]
+        for metric, label, scale, unit in (("final_time_s", "egress time", 1.0, "s"),
+                                           ("energy_J", "battery energy", 1e-3, "kJ"),
+                                           ("peak_power_W", "peak shaft power", 1e-3, "kW"),
+                                           ("peak_traction_use", "peak traction use", 100.0, "%"),
+                                           ("min_normal_load_N", "least axle load", 1.0, "N")):
+            vals = [r for r in ok if r.get(metric) is not None]
+            if not vals:
+                continue
+            lo = min(vals, key=lambda r: r[metric])
+            hi = max(vals, key=lambda r: r[metric])
+            lines.append(f"| least {label} | {lo[metric] * scale:.4g} {unit} | {where(lo)} |")
+            lines.append(f"| greatest {label} | {hi[metric] * scale:.4g} {unit} | {where(hi)} |")
+        ver = [r["verification_error"] for r in ok if r.get("verification_error") is not None]
+        if ver:
+            lines += ["", f"Worst verification error (replay of the optimal controls): {max(ver):.2e}."]
+        times = [r["total_s"] for r in rows if r.get("total_s") is not None]
+        lines += [f"Time per point: median {np.median(times):.3f} s, longest {max(times):.2f} s."]
+    bad = [r for r in rows if r["status"] not in ("optimal", "infeasible")]
+    if bad:
+        lines += ["", "## Points without a result", ""]
+        lines += [f"- {', '.join(f'{n} = {_fmt(float(r[n]))}' for n in factors)}: {r['status']}: {r['message']}"
+                  for r in bad[:50]]
+    path = out / "summary.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def write_reports(directory: str | Path) -> list[Path]:
+    """Write results.csv, the heat maps and summary.md from the sweep database in ``directory``."""
+    out = Path(directory)
+    meta, rows, boundary = load(out)
+    paths = [write_csv(meta, rows, out)]
+    paths += plot_maps(meta, rows, boundary, out)
+    paths.append(write_summary(meta, rows, boundary, out))
+    return paths

@@ -1,0 +1,225 @@
+"""Design of experiments: designs, flag errors, the store (resume after SIGKILL), executors, the
+feasibility boundary against a static traction balance, agreement with single solves."""
+
+import csv
+import json
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hepsopt.api import run_doe, solve_problem
+from hepsopt.doe import (
+    Factor,
+    Store,
+    SweepConfig,
+    friction_boundary,
+    grid_design,
+    order_points,
+    parse_vary,
+    point_key,
+    sample_design,
+)
+from hepsopt.egress import EgressSolver, parameter_vector
+from hepsopt.errors import InputError
+from hepsopt.mission import mission_phase
+from hepsopt.problems import load_problem
+
+CLI = [sys.executable, "-m", "hepsopt"]
+
+
+def _db_rows(folder: Path) -> list[tuple]:
+    with sqlite3.connect(folder / "doe.sqlite") as db:
+        return db.execute("SELECT key, status, final_time_s FROM points").fetchall()
+
+
+def test_parse_vary_ranges_lists_and_errors():
+    assert parse_vary("slipway_angle_deg=5:25:5").values == (5.0, 10.0, 15.0, 20.0, 25.0)
+    assert parse_vary("friction=0.2,0.9").values == (0.2, 0.9)
+    f = parse_vary("mass_kg=700:1100", design="lhs")
+    assert (f.low, f.high, f.values) == (700.0, 1100.0, ())
+    for text, words in (("wheelspin=1:2:3", "unknown parameter 'wheelspin'"),
+                        ("friction=0.2:0.9:0", "empty range"),
+                        ("friction=0.01:0.5:3", "allowed 0.05 to 1.5"),
+                        ("slipway_angle_deg=5:90:3", "allowed 0.5 to 45"),
+                        ("mass_kg=-5,800", "allowed 100 to 5000"),
+                        ("friction=", "expected NAME=")):
+        with pytest.raises(InputError, match=words):
+            parse_vary(text)
+    with pytest.raises(InputError, match="LOW:HIGH"):
+        parse_vary("friction=0.2:0.9:4", design="sobol")
+
+
+def test_grid_is_complete_and_serpentine():
+    factors = [parse_vary("slipway_angle_deg=5:25:5"), parse_vary("friction=0.2:0.9:4"),
+               parse_vary("mass_kg=760,860")]
+    pts = grid_design(factors)
+    assert len(pts) == 5 * 4 * 2 and len({point_key(p) for p in pts}) == 40
+    # each point is one grid step from the last in exactly one factor
+    steps = {f.name: np.diff(f.values).min() for f in factors}
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        changed = [n for n in a if not math.isclose(a[n], b[n])]
+        assert len(changed) == 1 and abs(a[changed[0]] - b[changed[0]]) == pytest.approx(steps[changed[0]])
+
+
+def test_latin_hypercube_is_stratified_and_sobol_reproducible():
+    factors = [Factor("slipway_angle_deg", (), 5.0, 25.0), Factor("friction", (), 0.2, 0.9)]
+    n = 16
+    pts = sample_design(factors, "lhs", n, seed=3)
+    for f in factors:  # one sample in each of the n equal strata of every factor
+        strata = sorted(int((p[f.name] - f.low) / (f.high - f.low) * n) for p in pts)
+        assert strata == list(range(n))
+    s1, s2 = sample_design(factors, "sobol", n, seed=7), sample_design(factors, "sobol", n, seed=7)
+    assert s1 == s2 and all(5 <= p["slipway_angle_deg"] <= 25 and 0.2 <= p["friction"] <= 0.9 for p in s1)
+    # the design comes as a neighbour chain: a permutation much shorter than a shuffled order
+    shuffled = [pts[i] for i in np.random.default_rng(0).permutation(n)]
+    chain = order_points(shuffled, factors)
+    assert sorted(map(point_key, chain)) == sorted(map(point_key, pts))
+
+    def length(seq):
+        z = np.array([[(p[f.name] - f.low) / (f.high - f.low) for f in factors] for p in seq])
+        return float(np.linalg.norm(np.diff(z, axis=0), axis=1).sum())
+    assert length(chain) < 0.6 * length(shuffled)
+    assert length(pts) == pytest.approx(length(chain))
+
+
+def test_bad_flags_are_one_line_errors_before_any_work(tmp_path):
+    for args, words in ((["--vary", "nonsense=1:2:3"], "unknown parameter"),
+                        (["--vary", "friction=0.5:0.9:0"], "empty range"),
+                        (["--vary", "friction=0.01:0.9:3"], "out of range"),
+                        (["--vary", "payload_kg=0:9000:3"], "payload_kg"),
+                        ([], "at least one --vary"),
+                        (["--vary", "friction=0.2:0.9", "--design", "lhs"], "--samples"),
+                        (["--vary", "friction=0.2:0.9:3", "--workers", "0"], "--workers")):
+        out = tmp_path / "x"
+        r = subprocess.run([*CLI, "doe", "min_time_egress", *args, "--out", str(out)], capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 2, (args, r.stderr)
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and words in lines[0] and "Traceback" not in r.stderr
+        assert not out.exists()
+
+
+def test_replay_sweep_survives_sigkill_and_resumes_each_point_once(tmp_path):
+    out = tmp_path / "sweep"
+    cmd = [*CLI, "doe", "min_time_egress", "--mode", "replay", "--vary", "slipway_angle_deg=4:16:7",
+           "--vary", "friction=0.4,0.8", "--workers", "1", "--no-boundary", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    n_before = 0
+    while time.time() < deadline:
+        time.sleep(0.2)
+        if (out / "doe.sqlite").exists():
+            try:
+                n_before = len(_db_rows(out))
+            except sqlite3.OperationalError:
+                continue
+            if n_before >= 3:
+                break
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    n_killed = len(_db_rows(out))
+    assert 3 <= n_killed < 14
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"({n_killed} already done, {14 - n_killed} run" in r.stdout
+    rows = _db_rows(out)
+    assert len(rows) == 14 and len({k for k, _, _ in rows}) == 14
+    assert {(out / n).exists() for n in ("results.csv", "summary.md", "map_final_time_s.png")} == {True}
+    # doe-report redraws the reports from the database alone
+    (out / "results.csv").unlink()
+    (out / "summary.md").unlink()
+    r = subprocess.run([*CLI, "doe-report", str(out)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    with (out / "results.csv").open() as fh:
+        table = list(csv.DictReader(fh))
+    assert len(table) == 14 and {"slipway_angle_deg", "friction", "status", "final_time_s"} <= set(table[0])
+    assert "# Sweep of min_time_egress" in (out / "summary.md").read_text()
+
+
+def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_path):
+    """Replay mode is the envelope law: the same final time as EgressSolver.envelope at that point; two
+    processes give the same numbers as one."""
+    vary = ["slipway_angle_deg=6:12:3", "friction=0.5"]
+    _, rep1, _ = run_doe("min_time_egress", vary, mode="replay", workers=1, out=tmp_path / "a", boundary=False,
+                         progress=False)
+    _, rep2, _ = run_doe("min_time_egress", vary, mode="replay", workers=2, out=tmp_path / "b", boundary=False,
+                         progress=False)
+    assert rep1.counts == rep2.counts == {"optimal": 3}
+    a = {k: t for k, _, t in _db_rows(tmp_path / "a")}
+    b = {k: t for k, _, t in _db_rows(tmp_path / "b")}
+    assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-12) for k in a)
+    problem = load_problem("min_time_egress").with_values({"slipway_angle_deg": 9.0, "friction": 0.5})
+    run = EgressSolver(problem).envelope(parameter_vector(problem.vehicle(), problem))
+    assert a[point_key({"slipway_angle_deg": 9.0, "friction": 0.5})] == pytest.approx(run.final_time_s, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_gives_the_serial_numbers(tmp_path):
+    vary = ["slipway_angle_deg=6,10", "friction=0.5"]
+    _, rep, _ = run_doe("min_time_egress", vary, mode="replay", dask_local=2, out=tmp_path / "d", boundary=False,
+                        progress=False)
+    _, ref, _ = run_doe("min_time_egress", vary, mode="replay", workers=1, out=tmp_path / "s", boundary=False,
+                        progress=False)
+    assert rep.counts == ref.counts == {"optimal": 2}
+    d = dict((k, t) for k, _, t in _db_rows(tmp_path / "d"))
+    s = dict((k, t) for k, _, t in _db_rows(tmp_path / "s"))
+    assert all(d[k] == pytest.approx(s[k], rel=1e-12) for k in s)
+    with sqlite3.connect(tmp_path / "d" / "doe.sqlite") as db:
+        workers = {w for (w,) in db.execute("SELECT worker FROM points")}
+    assert all(":" in w for w in workers)
+
+
+def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
+    """A climb from standstill on the ramp (land only): the vehicle moves iff mu*N_rear exceeds the grade
+    and rolling resistance at standstill, so the least friction is mu* = (F_i + F_f) / (F_traction_max / mu)."""
+    angle = 8.0
+    problem_file = tmp_path / "climb.toml"
+    problem_file.write_text('name = "climb"\nphases = ["land"]\n[parameters]\nslipway_angle_deg = 8.0\n'
+                            'end_distance_m = 10.0\nstart_speed_m_s = 0.0\n[mesh]\nintervals = [6]\n')
+    config = SweepConfig(str(problem_file), mode="replay")
+    (row,) = friction_boundary(config, [angle], None, [], tol=0.002)
+    problem = load_problem(str(problem_file)).with_values({"friction": 0.5})
+    p = parameter_vector(problem.vehicle(), problem)
+    land = mission_phase("land", problem.options(), float(problem.solver["smoothing"]))
+    y = dict(zip(land.output_names, np.asarray(land.outputs([5.0, 0.0, 0.0], [0.0, 0.0], p)).ravel(),
+                 strict=True))
+    mu_static = (y["F_i"] + y["F_f"]) / (y["F_traction_max"] / 0.5)
+    assert row["status"].startswith("bisection")
+    assert row["friction_min"] == pytest.approx(mu_static, abs=0.003)
+
+
+@pytest.mark.slow
+def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
+    """The sweep re-solves on the mesh its earlier points refined, a single solve refines its own: both
+    meet the 1e-6 collocation tolerance, which leaves about 1e-5 of the final time (measured: 8e-6 at
+    20 deg; at tolerance 1e-7 the two lie within 2e-6 of each other)."""
+    vary = ["slipway_angle_deg=8,20", "friction=0.2,0.6"]
+    folder, rep, boundary = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "o", progress=False,
+                                    boundary=False)
+    rows = {json.dumps(json.loads(k)): (s, t) for k, s, t in _db_rows(folder)}
+    assert len(rows) == 4 and rep.counts == {"optimal": 3, "infeasible": 1}
+    # 20 deg with mu = 0.2: mu*N_rear is below the grade force on the ramp
+    assert rows[point_key({"slipway_angle_deg": 20.0, "friction": 0.2})][0] == "infeasible"
+    for angle, mu in ((8.0, 0.6), (20.0, 0.6)):
+        _, _, single, _ = solve_problem("min_time_egress", values={"slipway_angle_deg": angle, "friction": mu})
+        status, t = rows[point_key({"slipway_angle_deg": angle, "friction": mu})]
+        assert status == "optimal"
+        assert t == pytest.approx(single.final_time_s, rel=1e-5)
+    with Store(folder / "doe.sqlite") as store:
+        ver = [r["verification_error"] for r in store.rows() if r["status"] == "optimal"]
+    assert ver and max(ver) < 1e-4
+
+
+def test_timeout_is_recorded_and_the_sweep_goes_on(tmp_path):
+    folder, rep, _ = run_doe("paper_transition", ["slipway_angle_deg=10,12"], workers=1, out=tmp_path / "t",
+                             timeout_s=0.01, boundary=False, progress=False)
+    assert rep.counts == {"timeout": 2}
+    assert {s for _, s, _ in _db_rows(folder)} == {"timeout"}
