@@ -105,7 +105,8 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
                         color="crimson", lw=2, ms=4, label="least friction to climb (bisection)")
                 ax.legend(loc="upper left", fontsize=7)
             ax.set_xlabel("slipway angle (deg)")
-            ax.set_title(f"{group} = {v:g}" if group else title, fontsize=9)
+            if group:
+                ax.set_title(f"{group} = {v:g}", fontsize=9)
             ax.set_ylim(_edges(frictions)[0], _edges(frictions)[-1])
         axes[0][0].set_ylabel("tyre-ground friction mu (-)")
         fig.colorbar(mesh, ax=axes[0].tolist(), label=label)
