@@ -144,17 +144,20 @@ def test_replay_sweep_survives_sigkill_and_resumes_each_point_once(tmp_path):
     assert "# Sweep of min_time_egress" in (out / "summary.md").read_text()
 
 
+def _replay_times(folder: Path, vary: list[str], **executor) -> tuple[dict, dict]:
+    """A replay sweep of min_time_egress: (counts by status, final time by point key)."""
+    _, rep, _ = run_doe("min_time_egress", vary, mode="replay", out=folder, boundary=False, progress=False,
+                        **executor)
+    return rep.counts, {k: t for k, _, t in _db_rows(folder)}
+
+
 def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_path):
     """Replay mode is the envelope law: the same final time as EgressSolver.envelope at that point; two
     processes give the same numbers as one."""
     vary = ["slipway_angle_deg=6:12:3", "friction=0.5"]
-    _, rep1, _ = run_doe("min_time_egress", vary, mode="replay", workers=1, out=tmp_path / "a", boundary=False,
-                         progress=False)
-    _, rep2, _ = run_doe("min_time_egress", vary, mode="replay", workers=2, out=tmp_path / "b", boundary=False,
-                         progress=False)
-    assert rep1.counts == rep2.counts == {"optimal": 3}
-    a = {k: t for k, _, t in _db_rows(tmp_path / "a")}
-    b = {k: t for k, _, t in _db_rows(tmp_path / "b")}
+    counts1, a = _replay_times(tmp_path / "a", vary, workers=1)
+    counts2, b = _replay_times(tmp_path / "b", vary, workers=2)
+    assert counts1 == counts2 == {"optimal": 3}
     assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-12) for k in a)
     problem = load_problem("min_time_egress").with_values({"slipway_angle_deg": 9.0, "friction": 0.5})
     run = EgressSolver(problem).envelope(parameter_vector(problem.vehicle(), problem))
@@ -164,13 +167,9 @@ def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_pat
 @pytest.mark.slow
 def test_dask_local_cluster_gives_the_serial_numbers(tmp_path):
     vary = ["slipway_angle_deg=6,10", "friction=0.5"]
-    _, rep, _ = run_doe("min_time_egress", vary, mode="replay", dask_local=2, out=tmp_path / "d", boundary=False,
-                        progress=False)
-    _, ref, _ = run_doe("min_time_egress", vary, mode="replay", workers=1, out=tmp_path / "s", boundary=False,
-                        progress=False)
-    assert rep.counts == ref.counts == {"optimal": 2}
-    d = dict((k, t) for k, _, t in _db_rows(tmp_path / "d"))
-    s = dict((k, t) for k, _, t in _db_rows(tmp_path / "s"))
+    counts_d, d = _replay_times(tmp_path / "d", vary, dask_local=2)
+    counts_s, s = _replay_times(tmp_path / "s", vary, workers=1)
+    assert counts_d == counts_s == {"optimal": 2}
     assert all(d[k] == pytest.approx(s[k], rel=1e-12) for k in s)
     with sqlite3.connect(tmp_path / "d" / "doe.sqlite") as db:
         workers = {w for (w,) in db.execute("SELECT worker FROM points")}
