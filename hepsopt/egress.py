@@ -20,7 +20,7 @@ import numpy as np
 from . import mission
 from .errors import InfeasibleError, InputError, SolverError
 from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
-from .ocp.refine import RefinementPass, solve_refined
+from .ocp.refine import RefinementPass, TranscriptionCache, solve_refined
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
 from .physics.options import ModelOptions
@@ -85,6 +85,7 @@ class EgressSolver:
         self._last: SolveResult | None = None
         self._scales: list[tuple[float, np.ndarray]] = []
         self._objective_scale = 1.0
+        self._cache: TranscriptionCache | None = None
         self._replayers: dict[tuple[int, int], IntervalIntegrator] = {}
 
     # --- the OCP ----------------------------------------------------------------------------------
@@ -227,6 +228,9 @@ class EgressSolver:
                 float(run.trajectories[-1].states["E_batt"][-1]), 1.0)
             degree = int(problem.mesh["degree"])
             timing["build_s"] += self._build([Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]])
+            assert self.transcription is not None
+            self._cache = TranscriptionCache(self.transcription.ocp, self._ipopt())
+            self._cache.add(self.transcription)
         res = self._first_solve(p, start, run, timing)
         if not res.success:
             run = run if run is not None else self.envelope(p)
@@ -236,23 +240,24 @@ class EgressSolver:
                 raise InfeasibleError(f"infeasible: IPOPT {res.status} although the envelope law gets up in "
                                       f"{run.final_time_s:.2f} s; check the arrival-time bound and the end conditions")
             raise SolverError(f"IPOPT did not converge: {res.status} after {res.iterations} iterations")
+        base = res
         passes: list[RefinementPass] = []
         col_err = float("nan")
+        final_tr = self.transcription
         if refine:
             tr = self.transcription
             assert tr is not None
             t1 = time.perf_counter()
             mesh_cfg = problem.mesh
-            tr2, res, passes, _ = solve_refined(
+            final_tr, res, passes, _ = solve_refined(
                 tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
                 max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
-                result=res)
+                result=res, cache=self._cache)
             later = passes[1:]
             timing["build_s"] += sum(ps.build_s for ps in later)
             timing["solve_s"] += sum(ps.solve_s for ps in later)
             timing["iterations"] += sum(ps.iterations for ps in later)
             timing["refine_s"] = time.perf_counter() - t1 - sum(ps.build_s + ps.solve_s for ps in later)
-            self.transcription = tr2
             col_err = passes[-1].max_error
             if not res.success:
                 raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
@@ -271,7 +276,8 @@ class EgressSolver:
                              ipopt_status=res.status,
                              envelope_time_s=run.final_time_s if run is not None else float("nan"), parameters=p,
                              nlp=res, collocation_error=col_err)
-        result.extras.update({"envelope": run, "transcription": self.transcription})
+        result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
+                              "base_transcription": self.transcription})
         self._last = result
         return result
 
@@ -303,9 +309,10 @@ class EgressSolver:
                      ) -> tuple[Solution, NLPResult | None]:
         """The start of a solve: the previous result with its multipliers on the NLP it was solved on, its
         solution (interpolated) on another, or the envelope law."""
-        if start is not None and start.nlp is not None and start.solution is not None:
-            if start.extras.get("transcription") is self.transcription:
-                return start.nlp.solution, start.nlp
+        if start is not None and start.solution is not None:
+            base = start.extras.get("base_nlp")
+            if base is not None and start.extras.get("base_transcription") is self.transcription:
+                return base.solution, base
             return start.solution, None
         assert run is not None
         return Solution([self._phase_from_guess(k, run, p) for k in range(len(self.phases))]), None

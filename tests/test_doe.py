@@ -197,9 +197,8 @@ def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
 
 @pytest.mark.slow
 def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
-    """The sweep re-solves on the mesh its earlier points refined, a single solve refines its own: both
-    meet the 1e-6 collocation tolerance, which leaves about 1e-5 of the final time (measured: 8e-6 at
-    20 deg; at tolerance 1e-7 the two lie within 2e-6 of each other)."""
+    """Every solve refines from the problem's initial mesh and the meshes depend only on the solutions,
+    so a warm-started sweep point and a cold single solve end on the same answer (measured: 4e-8)."""
     vary = ["slipway_angle_deg=8,20", "friction=0.2,0.6"]
     folder, rep, boundary = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "o", progress=False,
                                     boundary=False)
@@ -211,7 +210,7 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
         _, _, single, _ = solve_problem("min_time_egress", values={"slipway_angle_deg": angle, "friction": mu})
         status, t = rows[point_key({"slipway_angle_deg": angle, "friction": mu})]
         assert status == "optimal"
-        assert t == pytest.approx(single.final_time_s, rel=1e-5)
+        assert t == pytest.approx(single.final_time_s, rel=1e-6)
     with Store(folder / "doe.sqlite") as store:
         ver = [r["verification_error"] for r in store.rows() if r["status"] == "optimal"]
     assert ver and max(ver) < 1e-4

@@ -100,17 +100,60 @@ class RefinementPass:
     solve_s: float
 
 
+class TranscriptionCache:
+    """Built NLPs by mesh, least recently used first out, with the last solution on each.
+
+    A refinement that arrives at a mesh seen before (the same intervals split at a neighbouring
+    parameter value) reuses its NLP instead of rebuilding it, and starts from the last solution found
+    on it, multipliers included.
+    """
+
+    def __init__(self, ocp: MultiphaseOCP, ipopt_options: dict | None = None, size: int = 24):
+        self.ocp, self.ipopt_options, self.size = ocp, ipopt_options, size
+        self._items: dict[tuple, Transcription] = {}
+        self.last: dict[tuple, NLPResult] = {}
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def key(meshes: list[Mesh]) -> tuple:
+        """The identity of a mesh (degrees and interval fractions to 1e-12)."""
+        return tuple((m.degree, tuple(np.round(m.fractions, 12))) for m in meshes)
+
+    def add(self, transcription: Transcription) -> None:
+        """Keep an NLP built elsewhere (the initial mesh's)."""
+        self._items[self.key(transcription.meshes)] = transcription
+
+    def get(self, meshes: list[Mesh]) -> tuple[Transcription, float]:
+        """The NLP on ``meshes`` and the seconds spent building it (0 when it was cached)."""
+        k = self.key(meshes)
+        if k in self._items:
+            self.hits += 1
+            self._items[k] = self._items.pop(k)  # most recently used last
+            return self._items[k], 0.0
+        self.misses += 1
+        tr = Transcription(self.ocp, meshes, self.ipopt_options)
+        self._items[k] = tr
+        while len(self._items) > self.size:
+            old = next(iter(self._items))
+            del self._items[old]
+            self.last.pop(old, None)
+        return tr, tr.build_s
+
+
 def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, guess: object,
                   tol: float = 1e-6, max_passes: int = 6, max_intervals: int = 120,
                   ipopt_options: dict | None = None, transcription: Transcription | None = None,
-                  result: NLPResult | None = None
+                  result: NLPResult | None = None, cache: TranscriptionCache | None = None
                   ) -> tuple[Transcription, NLPResult, list[RefinementPass], list[np.ndarray]]:
     """Solve, estimate the collocation error, refine and re-solve until the error is below ``tol``.
 
     ``transcription``: an NLP already built on ``meshes`` (reused); ``result``: its solution at
-    ``params`` (then the first solve is skipped). Returns the final transcription (its solver
-    reusable), the final result, the passes and the final interval errors. Stops early if a solve
-    fails (the caller inspects ``result.success``).
+    ``params`` (then the first solve is skipped). ``cache``: reuse the NLPs of meshes met before, each
+    warm-started from its last solution (falling back to the interpolated solution of the previous
+    pass). The meshes depend only on the solutions, so the same problem at the same parameters refines
+    the same way whatever the start. Returns the final transcription (its solver reusable), the final
+    result, the passes and the final interval errors. Stops early if a solve fails (the caller
+    inspects ``result.success``).
     """
     passes: list[RefinementPass] = []
     current = transcription if transcription is not None else Transcription(ocp, meshes, ipopt_options)
@@ -129,9 +172,20 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         if all(n.intervals == m.intervals for n, m in zip(new_meshes, current.meshes, strict=True)):
             break
         previous: Solution = result.solution
-        current = Transcription(ocp, new_meshes, ipopt_options)
-        build_s = current.build_s
-        result = current.solve(params, previous, primal=True)
+        if cache is None:
+            current = Transcription(ocp, new_meshes, ipopt_options)
+            build_s = current.build_s
+            result = current.solve(params, previous, primal=True)
+            continue
+        current, build_s = cache.get(new_meshes)
+        last = cache.last.get(cache.key(new_meshes))
+        result = current.solve(params, last.solution, warm_from=last) if last is not None else None
+        if result is None or not result.success:
+            spent = result.solve_s if result is not None else 0.0
+            result = current.solve(params, previous, primal=True)
+            result.solve_s += spent
+        if result.success:
+            cache.last[cache.key(new_meshes)] = result
     return current, result, passes, errs
 
 
