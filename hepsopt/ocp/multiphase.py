@@ -252,6 +252,19 @@ class Transcription:
                 g_all = ph.path.map(n_nodes - 1)(x[:, 1:], u, ca.repmat(p, 1, n_nodes - 1))
                 add_g(f"{ph.name}.path", ca.vec(g_all), np.tile(ph.path_lb, n_nodes - 1),
                       np.tile(ph.path_ub, n_nodes - 1))
+                if k >= 2:
+                    # and between the collocation points, on the state and control polynomials: else the
+                    # optimiser hides a jump of the control inside an interval, where the polynomial's
+                    # excursion breaks the torque and power limits unseen
+                    t_c = scheme.tau[1:]
+                    between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
+                    m_u = ca.DM(interpolation_matrix(t_c, between).T)
+                    m_x = ca.DM(interpolation_matrix(scheme.tau, between).T)
+                    xb = ca.horzcat(*[ca.mtimes(x[:, i * k:i * k + k + 1], m_x) for i in range(mesh.intervals)])
+                    ub_ = ca.horzcat(*[ca.mtimes(u[:, i * k:i * k + k], m_u) for i in range(mesh.intervals)])
+                    reps = between.size * mesh.intervals
+                    g_b = ph.path.map(reps)(xb, ub_, ca.repmat(p, 1, reps))
+                    add_g(f"{ph.name}.path_between", ca.vec(g_b), np.tile(ph.path_lb, reps), np.tile(ph.path_ub, reps))
         for kk in range(len(ocp.phases) - 1):
             a, b = ocp.phases[kk], ocp.phases[kk + 1]
             names = ocp.link_names(kk)
