@@ -165,12 +165,20 @@ def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_pat
 
 
 @pytest.mark.slow
-def test_dask_local_cluster_gives_the_serial_numbers(tmp_path):
+def test_dask_clusters_give_the_serial_numbers(tmp_path):
+    from distributed import LocalCluster
+
     vary = ["slipway_angle_deg=6,10", "friction=0.5"]
     counts_d, d = _replay_times(tmp_path / "d", vary, dask_local=2)
     counts_s, s = _replay_times(tmp_path / "s", vary, workers=1)
     assert counts_d == counts_s == {"optimal": 2}
     assert all(d[k] == pytest.approx(s[k], rel=1e-12) for k in s)
+    # an existing cluster by its scheduler's address (--scheduler tcp://HOST:PORT)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=":0") as cluster:
+        counts_e, e = _replay_times(tmp_path / "e", vary, scheduler=cluster.scheduler_address)
+    assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+    assert counts_e == {"optimal": 2} and all(e[k] == pytest.approx(s[k], rel=1e-12) for k in s)
     with sqlite3.connect(tmp_path / "d" / "doe.sqlite") as db:
         workers = {w for (w,) in db.execute("SELECT worker FROM points")}
     assert all(":" in w for w in workers)

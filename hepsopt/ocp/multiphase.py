@@ -363,7 +363,8 @@ class Transcription:
         """Solve at parameter vector ``params`` from a guess.
 
         ``warm_from``: start from that result's variables and multipliers (same mesh); ``primal``: the
-        guess is close to the solution (small initial barrier, no push away from the bounds).
+        guess is close to the solution (small initial barrier, no push away from the bounds). Each start
+        mode has its own IPOPT instance, built on first use.
         """
         if isinstance(guess, Solution):
             guess = self.guess_from_solution(guess)

@@ -149,11 +149,13 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
 
     ``transcription``: an NLP already built on ``meshes`` (reused); ``result``: its solution at
     ``params`` (then the first solve is skipped). ``cache``: reuse the NLPs of meshes met before, each
-    warm-started from its last solution (falling back to the interpolated solution of the previous
-    pass). The meshes depend only on the solutions, so the same problem at the same parameters refines
-    the same way whatever the start. Returns the final transcription (its solver reusable), the final
-    result, the passes and the final interval errors. Stops early if a solve fails (the caller
-    inspects ``result.success``).
+    warm-started from its last solution with its multipliers (falling back to the interpolated solution
+    of the previous pass). A new mesh starts from the interpolated solution in IPOPT's default mode,
+    which took fewer iterations than the small-barrier primal mode (25 against 313 from the optimum of
+    ``paper_transition``). The meshes depend only on the solutions, so the same problem at the same
+    parameters refines the same way whatever the start (where the NLP has one optimum). Returns the
+    final transcription (its solver reusable), the final result, the passes and the final interval
+    errors. Stops early if a solve fails (the caller inspects ``result.success``).
     """
     passes: list[RefinementPass] = []
     current = transcription if transcription is not None else Transcription(ocp, meshes, ipopt_options)
@@ -175,14 +177,14 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         if cache is None:
             current = Transcription(ocp, new_meshes, ipopt_options)
             build_s = current.build_s
-            result = current.solve(params, previous, primal=True)
+            result = current.solve(params, previous)
             continue
         current, build_s = cache.get(new_meshes)
         last = cache.last.get(cache.key(new_meshes))
         result = current.solve(params, last.solution, warm_from=last) if last is not None else None
         if result is None or not result.success:
             spent = result.solve_s if result is not None else 0.0
-            result = current.solve(params, previous, primal=True)
+            result = current.solve(params, previous)
             result.solve_s += spent
         if result.success:
             cache.last[cache.key(new_meshes)] = result
