@@ -6,7 +6,8 @@ rolling coefficient, drag area, against the 0-15 and 0-60 km/h times, peak accel
 speed) and the water phase (effective thrust factor and propeller reduction, against the water
 numbers). Residuals are relative errors; every evaluation is a full forward simulation in the
 paper-as-implemented model. scipy's trust-region reflective least squares keeps each parameter
-inside physically plausible bounds.
+inside physically plausible bounds; where a group has agreed tolerances (the transition tables), a
+Nelder-Mead stage from the least-squares optimum then minimises the worst tolerance use.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import least_squares
+from scipy.optimize import least_squares, minimize
 
 from . import paper
 from .physics.options import PAPER, ModelOptions
@@ -35,6 +36,9 @@ class CalibrationGroup:
     targets: tuple[str, ...]
     excluded: tuple[tuple[str, str], ...] = ()
     weights: tuple[tuple[str, float], ...] = ()
+    #: the agreed tolerances, (prefix, "max" | "mean", tolerance) of the relative errors: after the least
+    #: squares, the worst tolerance use (the largest statistic / tolerance) is minimised
+    criteria: tuple[tuple[str, str, float], ...] = ()
 
     def weight(self, quantity: str) -> float:
         """Weight of a target's residual: the first matching prefix, else 1."""
@@ -54,6 +58,8 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         (("transition.t_end.m860.theta20", "the 6.4 s claim: even a constant 0.5 m/s crosses 2.391 m in 4.8 s"),),
         # weights ~ 1 / tolerance: Table 2 within 10 % a cell, Table 6 within 6 %, Tables 3-5 within 3 %
         (("table2", 1.10), ("table6", 1.67), ("table3", 3.33), ("table4", 3.33), ("table5", 3.33)),
+        (("table2", "max", 0.10), ("table6", "max", 0.06), ("table3", "mean", 0.03), ("table4", "mean", 0.03),
+         ("table5", "mean", 0.03)),
     ),
     CalibrationGroup(
         "land", ("peak_power_kw", "max_torque_nm", "rolling_coefficient", "drag_area_m2"),
@@ -85,6 +91,7 @@ class GroupFit:
     rms_rel_error: float
     max_rel_error: float
     evaluations: int
+    tolerance_use: float = float("nan")
 
 
 def residuals(group: CalibrationGroup, vehicle: Vehicle, options: ModelOptions,
@@ -97,6 +104,17 @@ def residuals(group: CalibrationGroup, vehicle: Vehicle, options: ModelOptions,
         rel = (value - reference[q]) / reference[q] if math.isfinite(value) else 1.0
         out.append(group.weight(q) * rel)
     return np.array(out)
+
+
+def tolerance_use(group: CalibrationGroup, rel: dict[str, float]) -> float:
+    """The worst use of the group's agreed tolerances: max over its criteria of statistic / tolerance
+    (<= 1: every criterion met); NaN without criteria."""
+    uses = []
+    for prefix, stat, tol in group.criteria:
+        errs = [abs(e) for q, e in rel.items() if q.startswith(prefix)]
+        if errs:
+            uses.append((max(errs) if stat == "max" else float(np.mean(errs))) / tol)
+    return max(uses) if uses else float("nan")
 
 
 def fit_group(group: CalibrationGroup, vehicle: Vehicle, options: ModelOptions = PAPER,
@@ -119,10 +137,27 @@ def fit_group(group: CalibrationGroup, vehicle: Vehicle, options: ModelOptions =
 
     sol = least_squares(f, x0, bounds=(lo, hi), x_scale=np.maximum(np.abs(x0), 1e-2), diff_step=1e-5,
                         xtol=1e-10, ftol=1e-10, max_nfev=80)
-    fitted = vehicle.replace(**{n: float(xi) for n, xi in zip(group.parameters, sol.x, strict=True)})
-    r = sol.fun / np.array([group.weight(q) for q in group.targets])
-    return fitted, GroupFit(group.name, dict(zip(group.parameters, map(float, sol.x), strict=True)),
-                            float(np.sqrt(np.mean(r**2))), float(np.max(np.abs(r))), count[0])
+    x = sol.x
+    weights = np.array([group.weight(q) for q in group.targets])
+
+    def use(x: np.ndarray) -> float:
+        r = f(np.clip(x, lo, hi)) / weights
+        return tolerance_use(group, dict(zip(group.targets, r, strict=True)))
+    if group.criteria:
+        # minimax: the worst tolerance use is not smooth (a max of absolute values), so Nelder-Mead from the
+        # least-squares optimum, on parameters scaled by their ranges
+        span = hi - lo
+        mm = minimize(lambda z: use(lo + z * span), (x - lo) / span, method="Nelder-Mead",
+                      bounds=[(0.0, 1.0)] * x.size,
+                      options={"xatol": 1e-7, "fatol": 1e-6, "maxfev": 160})
+        x_mm = lo + mm.x * span
+        if mm.fun < use(x):
+            x = x_mm
+    fitted = vehicle.replace(**{n: float(xi) for n, xi in zip(group.parameters, x, strict=True)})
+    r = f(x) / weights
+    return fitted, GroupFit(group.name, dict(zip(group.parameters, map(float, x), strict=True)),
+                            float(np.sqrt(np.mean(r**2))), float(np.max(np.abs(r))), count[0],
+                            tolerance_use(group, dict(zip(group.targets, r, strict=True))))
 
 
 def calibrate(vehicle: Vehicle, options: ModelOptions = PAPER, groups: tuple[str, ...] | None = None,
@@ -142,7 +177,8 @@ def write_vehicle(vehicle: Vehicle, fits: list[GroupFit], path: Path) -> None:
     header = ["The paper's vehicle (Nguyen et al. 2026, Table 1) with the parameters it does not print.",
               "Units are in the names, provenance in the comments. Written by `python -m hepsopt calibrate`:"]
     for fit in fits:
-        header.append(f"  {fit.name}: rms rel. error {fit.rms_rel_error:.4f}, max {fit.max_rel_error:.4f}, "
+        use = f", worst tolerance use {fit.tolerance_use:.3f}" if math.isfinite(fit.tolerance_use) else ""
+        header.append(f"  {fit.name}: rms rel. error {fit.rms_rel_error:.4f}, max {fit.max_rel_error:.4f}{use}, "
                       f"{fit.evaluations} simulations-sets; fitted {', '.join(fit.parameters)}")
     for group in GROUPS:
         for q, why in group.excluded:

@@ -130,8 +130,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     write_vehicle(fitted, fits, out)
     for fit in fits:
         params = ", ".join(f"{k} = {v:.5g}" for k, v in fit.parameters.items())
+        use = f", worst tolerance use {fit.tolerance_use:.3f}" if fit.tolerance_use == fit.tolerance_use else ""
         print(f"{fit.name}: rms rel. error {100 * fit.rms_rel_error:.2f} %, max {100 * fit.max_rel_error:.2f} %"
-              f" ({fit.evaluations} evaluations): {params}")
+              f"{use} ({fit.evaluations} evaluations): {params}")
     for g in GROUPS:
         if names is None or g.name in names:
             for q, why in g.excluded:

@@ -1,5 +1,7 @@
 """Calibration recovers known parameters from numbers simulated with them."""
 
+import math
+
 import pytest
 
 from hepsopt import paper
@@ -36,3 +38,16 @@ def test_calibration_recovers_land_parameters(vehicle):
     fitted, _ = fit_group(group, vehicle, PAPER, reference=reference)
     assert fitted.peak_power_kw == pytest.approx(11.0, rel=1e-3)
     assert fitted.drag_area_m2 == pytest.approx(1.4, rel=1e-3)
+
+
+def test_tolerance_use_is_the_worst_criterion_over_its_tolerance():
+    from hepsopt.calibrate import GROUPS, tolerance_use
+
+    transition = GROUPS[0]
+    rel = {"table2.a": 0.05, "table2.b": -0.09, "table6.a": 0.03, "table3.a": 0.01, "table3.b": -0.05,
+           "table4.a": 0.0, "table5.a": 0.02}
+    # table2 max 0.09/0.10 = 0.9; table6 0.03/0.06 = 0.5; table3 mean 0.03/0.03 = 1.0; table5 0.02/0.03
+    assert tolerance_use(transition, rel) == pytest.approx(1.0)
+    rel["table3.b"] = -0.01
+    assert tolerance_use(transition, rel) == pytest.approx(0.9)
+    assert math.isnan(tolerance_use(GROUPS[1], rel))

@@ -88,7 +88,8 @@ def test_inertia_literal_doubles_effective_mass(vehicle):
 def test_toe_draft_fitted_vs_archimedes(vehicle):
     fitted = slipway.toe_draft(20 * DEG, vehicle, PAPER)
     assert fitted == pytest.approx(vehicle.paper_toe_draft_m)
-    assert abs(fitted - 0.685) < 0.02
+    # the text's 0.685 m is not a fitted target: the tables alone put the toe draft within 5 % of it
+    assert fitted == pytest.approx(0.685, rel=0.05)
     r = slipway.transition_hydrodynamics(0.0, fitted, 20 * DEG, vehicle, PAPER)
     assert r["buoyancy"] / vehicle.weight_N > 1.7  # the paper's d_max floats 1.88 x the weight (REPRODUCTION.md)
     arch = slipway.toe_draft(20 * DEG, vehicle, CONSISTENT)
