@@ -80,9 +80,8 @@ def test_min_time_transition_is_within_2e4_of_the_pointwise_optimum():
     problem = load_problem("paper_transition")
     reference = pointwise_min_time(problem)
     res = EgressSolver(problem).solve(problem.vehicle())
-    # no faster than the best any control can do; the switch from propeller-and-wheels to wheels-only
-    # is a local optimum of the NLP (the allocations between the two regimes accelerate less, so IPOPT
-    # cannot move the switch by continuous steps): measured 1.3e-4 late in time
+    # no faster than the best any control can do; slower by what the control polynomials lose at the two
+    # corners of the optimal control (traction handing over to power, the switch to wheels only): 1.3e-4
     assert res.final_time_s >= reference * (1 - 2e-6)
     assert res.final_time_s == pytest.approx(reference, rel=2e-4)
     assert reference < res.envelope_time_s * (1 - 0.01)  # the paper's envelope law is 1.8 % slower
