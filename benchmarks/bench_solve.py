@@ -23,12 +23,12 @@ def bench(name: str, runs: int) -> dict[str, float]:
     solver = EgressSolver(problem)
     vehicle = problem.vehicle()
     ref = solver.solve(vehicle, verify=False)  # refine once: the mesh the benchmark uses
-    tr = solver.transcription
+    tr = ref.extras["transcription"]
     p = parameter_vector(vehicle, problem)
     near = problem.with_values({"slipway_angle_deg": problem.parameters["slipway_angle_deg"] + 0.2})
     p_near = parameter_vector(near.vehicle(), near)
     run = solver.envelope(p)
-    guess = solver._guess(run, tr.meshes, p)
+    guess, _ = solver._start_guess(None, p, run)  # the envelope law, interpolated onto the refined mesh
     builds, colds, cold_iters, warms, warm_iters = [], [], [], [], []
     for _ in range(runs):
         t0 = time.perf_counter()
