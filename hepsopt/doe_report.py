@@ -107,7 +107,8 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
             ax.set_xlabel("slipway angle (deg)")
             if group:
                 ax.set_title(f"{group} = {v:g}", fontsize=9)
-            ax.set_ylim(_edges(frictions)[0], _edges(frictions)[-1])
+            low = min([_edges(frictions)[0], *[row["friction_min"] - 0.02 for row in b]])
+            ax.set_ylim(max(low, 0.0), _edges(frictions)[-1])
         axes[0][0].set_ylabel("tyre-ground friction mu (-)")
         fig.colorbar(mesh, ax=axes[0].tolist(), label=label)
         fig.suptitle(f"{title}: {label}; x / grey = no solution", fontsize=10)
