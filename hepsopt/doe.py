@@ -87,6 +87,8 @@ def parse_vary(text: str, design: str = "grid") -> Factor:
                     raise InputError(f"{where}: empty range (COUNT = {count}, allowed >= 1)")
                 if count > 1 and start == stop:
                     raise InputError(f"{where}: empty range (START = STOP with COUNT = {count})")
+                if count == 1 and start != stop:
+                    raise InputError(f"{where}: COUNT = 1 takes START = STOP (or give one value: {name}={start:g})")
                 values = tuple(float(v) for v in np.linspace(start, stop, count))
             else:
                 if len(parts) != 2:
@@ -103,7 +105,7 @@ def parse_vary(text: str, design: str = "grid") -> Factor:
                 raise InputError(f"{where}: empty list")
     except ValueError:
         raise InputError(f"{where}: '{spec}' is not START:STOP:COUNT or a list of numbers") from None
-    checked = tuple(_check_factor_value(name, v, f"--vary {name}") for v in values)
+    checked = tuple(dict.fromkeys(_check_factor_value(name, v, f"--vary {name}") for v in values))
     return Factor(name, checked if design == "grid" else (), min(checked), max(checked))
 
 

@@ -42,11 +42,13 @@ def _db_rows(folder: Path) -> list[tuple]:
 
 def test_parse_vary_ranges_lists_and_errors():
     assert parse_vary("slipway_angle_deg=5:25:5").values == (5.0, 10.0, 15.0, 20.0, 25.0)
-    assert parse_vary("friction=0.2,0.9").values == (0.2, 0.9)
+    assert parse_vary("friction=0.2,0.9,0.2").values == (0.2, 0.9)  # a repeated value is one point
+    assert parse_vary("friction=0.4:0.4:1").values == (0.4,)
     f = parse_vary("mass_kg=700:1100", design="lhs")
     assert (f.low, f.high, f.values) == (700.0, 1100.0, ())
     for text, words in (("wheelspin=1:2:3", "unknown parameter 'wheelspin'"),
                         ("friction=0.2:0.9:0", "empty range"),
+                        ("friction=0.2:0.9:1", "COUNT = 1 takes START = STOP"),
                         ("friction=0.01:0.5:3", "allowed 0.05 to 1.5"),
                         ("slipway_angle_deg=5:90:3", "allowed 0.5 to 45"),
                         ("mass_kg=-5,800", "allowed 100 to 5000"),
