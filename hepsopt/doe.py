@@ -13,6 +13,7 @@ in a pool of processes or on a Dask cluster. Every finished point goes at once i
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -22,6 +23,7 @@ import sqlite3
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
@@ -30,8 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from . import mission
 from .errors import HepsoptError, InfeasibleError, InputError, SolverError
 from .problems import PROBLEM_FIELDS, Problem, check_problem_value, load_problem
+from .solution_report import peak_metrics
 from .vehicle import FIELDS, check_value
 
 #: a factor that is not a field: the payload, mass = curb mass + payload
@@ -130,12 +134,8 @@ def sample_design(factors: list[Factor], design: str, samples: int, seed: int) -
 
     d = len(factors)
     engine = qmc.LatinHypercube(d=d, seed=seed) if design == "lhs" else qmc.Sobol(d=d, scramble=True, seed=seed)
-    if design == "sobol":
-        import warnings
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # Sobol's balance warning for a count that is not a power of 2
-            unit = engine.random(samples)
-    else:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Sobol's balance warning for a count that is not a power of 2
         unit = engine.random(samples)
     low = np.array([f.low for f in factors])
     high = np.array([f.high for f in factors])
@@ -183,15 +183,22 @@ class SweepConfig:
     mode: str = "optimal"
     timeout_s: float | None = None
 
+    @functools.cached_property
     def key(self) -> str:
-        """A hash of the configuration and of the problem file's content (resuming needs the same)."""
+        """A hash of the configuration and of the problem file's content (resuming needs the same); read
+        once per process, like :attr:`base_problem`."""
         text = Path(self.problem).read_text() if Path(self.problem).is_file() else self.problem
         data = {**asdict(self), "problem_text": text, "timeout_s": None}
         return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
+    @functools.cached_property
+    def base_problem(self) -> Problem:
+        """The problem file, loaded once."""
+        return load_problem(self.problem)
+
     def problem_at(self, point: dict[str, float]) -> Problem:
         """The problem with the fixed values and the point's values applied (validated)."""
-        base = load_problem(self.problem)
+        base = self.base_problem
         values = dict(self.fixed)
         values.update(point)
         if PAYLOAD in values:
@@ -245,7 +252,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
     try:
         problem = config.problem_at(point)
         vehicle = problem.vehicle(config.vehicle)
-        cfg = config.key()
+        cfg = config.key
         solver = _STATE.solvers.get(cfg)
         if solver is None:
             solver = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
@@ -277,12 +284,11 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
 
 def solve_metrics(res: Any) -> dict[str, float | None]:
     """The recorded numbers of a solve (SI)."""
-    from .solution_report import summary_rows
-
-    s = summary_rows(res, tuple(ph.name for ph in res.solution.phases))
-    return {"objective": res.objective, "final_time_s": res.final_time_s, "final_speed_m_s": s["final_speed_m_s"],
-            "energy_J": res.energy_J, "peak_power_W": s["peak_shaft_power_W"],
-            "peak_traction_use": s["peak_traction_use"], "min_normal_load_N": s["min_axle_load_N"],
+    s = peak_metrics(res.outputs)
+    return {"objective": res.objective, "final_time_s": res.final_time_s,
+            "final_speed_m_s": float(res.outputs[-1]["v"][-1]), "energy_J": res.energy_J,
+            "peak_power_W": s["peak_shaft_power_W"], "peak_traction_use": s["peak_traction_use"],
+            "min_normal_load_N": s["min_axle_load_N"],
             "verification_error": res.verification.get("max_rel_error"),
             "collocation_error": res.collocation_error, "iterations": res.iterations,
             "build_s": res.timing.get("build_s"), "solve_s": res.timing.get("solve_s"),
@@ -295,22 +301,18 @@ def replay_metrics(solver: Any, p: np.ndarray) -> dict[str, float | None]:
     run = solver.envelope(p)
     if run.stalled:
         raise InfeasibleError(f"infeasible: {run.diagnosis}")
-    power, traction, loads = [], [], []
+    outputs = []
     for mp, traj in zip(solver.phases, run.trajectories, strict=True):
-        x = np.vstack([traj.states[n] for n in ("s", "v", "E_batt")])
+        x = np.vstack([traj.states[n] for n in mission.STATES])
         u = np.asarray(mp.policy(x, p))
-        out = dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)), strict=True))
-        power.append(float(np.max(out["P_shaft"])))
-        if "traction_use" in out:
-            traction.append(float(np.max(out["traction_use"][1:])))
-            loads.append(float(np.min(np.minimum(out["N_front"], out["N_rear"]))))
+        outputs.append(dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)), strict=True)))
+    peaks = peak_metrics(outputs)
     last = run.trajectories[-1]
     return {"objective": run.final_time_s, "final_time_s": run.final_time_s, "final_speed_m_s": float(last.v[-1]),
-            "energy_J": float(last.states["E_batt"][-1]), "peak_power_W": max(power),
-            "peak_traction_use": max(traction) if traction else None,
-            "min_normal_load_N": min(loads) if loads else None, "verification_error": None,
-            "collocation_error": None, "iterations": 0, "build_s": 0.0, "solve_s": time.perf_counter() - t0,
-            "total_s": time.perf_counter() - t0}
+            "energy_J": float(last.states["E_batt"][-1]), "peak_power_W": peaks["peak_shaft_power_W"],
+            "peak_traction_use": peaks["peak_traction_use"], "min_normal_load_N": peaks["min_axle_load_N"],
+            "verification_error": None, "collocation_error": None, "iterations": 0, "build_s": 0.0,
+            "solve_s": time.perf_counter() - t0, "total_s": time.perf_counter() - t0}
 
 
 # --- the store --------------------------------------------------------------------------------------------
@@ -546,7 +548,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
     store = Store(out / "doe.sqlite")
     try:
         meta = store.meta()
-        cfg_key = spec.config.key()
+        cfg_key = spec.config.key
         factor_names = [f.name for f in spec.factors]
         if meta and (meta.get("config_key") != cfg_key or meta.get("factors") != factor_names):
             raise InputError(f"{out}: holds a sweep of another problem, model, mode or factors "

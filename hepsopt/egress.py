@@ -196,9 +196,8 @@ class EgressSolver:
 
         ``start``: the result to warm-start from (default with ``warm``: this solver's last one); on
         the NLP it was solved on, its multipliers are reused. ``envelope``: also simulate the
-        full-envelope law (the bound ``envelope_time_s``); default only when there is no start. A
-        Raises :class:`InfeasibleError` (with the binding limit) or
-        :class:`SolverError`.
+        full-envelope law (the bound ``envelope_time_s``); default only when there is no start.
+        Raises :class:`InfeasibleError` (with the binding limit) or :class:`SolverError`.
         """
         problem = problem or self.problem
         p = parameter_vector(vehicle, problem)
@@ -231,7 +230,7 @@ class EgressSolver:
             assert self.transcription is not None
             self._cache = TranscriptionCache(self.transcription.ocp, self._ipopt())
             self._cache.add(self.transcription)
-        res = self._first_solve(p, start, run, timing)
+        res, run = self._first_solve(p, start, run, timing)
         if not res.success:
             run = run if run is not None else self.envelope(p)
             if run.stalled:
@@ -282,9 +281,9 @@ class EgressSolver:
         return result
 
     def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
-                     timing: dict[str, float]) -> NLPResult:
+                     timing: dict[str, float]) -> tuple[NLPResult, EnvelopeRun | None]:
         """Solve on the current NLP from ``start`` (or the envelope law); if a warm start fails, retry
-        cold from the envelope law."""
+        cold from the envelope law. Returns the result and the envelope run (if one was simulated)."""
         assert self.transcription is not None
         guess, warm_from = self._start_guess(start, p, run)
         res = self.transcription.solve(p, guess, warm_from=warm_from, primal=start is not None)
@@ -297,7 +296,7 @@ class EgressSolver:
                 res = self.transcription.solve(p, guess)
                 timing["solve_s"] += res.solve_s
                 timing["iterations"] += res.iterations
-        return res
+        return res, run
 
     def _build(self, meshes: list[Mesh]) -> float:
         """Build the NLP on ``meshes``; returns the seconds it took."""
@@ -325,7 +324,7 @@ class EgressSolver:
         duration = max(float(t[-1]), 1e-2)
         tau = mesh.state_nodes() * duration
         x = np.vstack([np.interp(tau, t, traj.states[n]) for n in mission.STATES])
-        u = np.column_stack([np.asarray(self.phases[k].policy(x[:, i], p)).ravel() for i in range(1, tau.size)])
+        u = np.asarray(self.phases[k].policy(x[:, 1:], p))
         return PhaseSolution(self.phases[k].name, mission.STATES, mission.CONTROLS, mesh.fractions, mesh.degree,
                              float(traj.t[0]), duration, x, u)
 

@@ -24,17 +24,23 @@ def _num(x: Any) -> Any:
     return x
 
 
+def peak_metrics(outputs: list[dict[str, np.ndarray]]) -> dict[str, float | None]:
+    """Peak shaft power (W), peak traction use (-, from the second node: at the toe the ratio means
+    nothing) and least axle load (N) over the phases' output series (None where no phase has wheels)."""
+    traction = [float(np.max(o["traction_use"][1:])) for o in outputs if "traction_use" in o]
+    loads = [float(np.min(np.minimum(o["N_front"], o["N_rear"]))) for o in outputs if "N_rear" in o]
+    return {"peak_shaft_power_W": max(float(np.max(o["P_shaft"])) for o in outputs),
+            "peak_traction_use": max(traction) if traction else None,
+            "min_axle_load_N": min(loads) if loads else None}
+
+
 def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, Any]:
     """The headline numbers of a solve (SI units, plus km/h for the speed)."""
-    peak_power = max(float(np.max(o["P_shaft"])) for o in res.outputs)
-    traction = [float(np.max(o["traction_use"][1:])) for o in res.outputs if "traction_use" in o]
-    loads = [float(np.min(np.minimum(o["N_front"], o["N_rear"]))) for o in res.outputs if "N_rear" in o]
     return {
         "status": res.status, "objective": res.objective, "final_time_s": res.final_time_s, "energy_J": res.energy_J,
         "final_speed_m_s": float(res.outputs[-1]["v"][-1]),
         "phase_durations_s": {n: ph.duration for n, ph in zip(phase_names, res.solution.phases, strict=True)},
-        "peak_shaft_power_W": peak_power, "peak_traction_use": max(traction) if traction else None,
-        "min_axle_load_N": min(loads) if loads else None, "envelope_time_s": res.envelope_time_s,
+        **peak_metrics(res.outputs), "envelope_time_s": res.envelope_time_s,
     }
 
 

@@ -30,7 +30,8 @@ class RadauScheme:
     quadrature: np.ndarray
 
 
-def _lagrange_basis(nodes: np.ndarray, r: int) -> np.poly1d:
+def lagrange_basis(nodes: np.ndarray, r: int) -> np.poly1d:
+    """The Lagrange polynomial of node ``r`` of ``nodes`` (1 there, 0 at the other nodes)."""
     p = np.poly1d([1.0])
     for m, tm in enumerate(nodes):
         if m != r:
@@ -48,11 +49,11 @@ def radau_scheme(degree: int) -> RadauScheme:
     deriv = np.zeros((k + 1, k + 1))
     quad = np.zeros(k)
     for r in range(k + 1):
-        basis = _lagrange_basis(tau, r)
+        basis = lagrange_basis(tau, r)
         d = basis.deriv()
         deriv[r] = d(tau)
     for j in range(1, k + 1):
-        integral = _lagrange_basis(tau[1:], j - 1).integ()
+        integral = lagrange_basis(tau[1:], j - 1).integ()
         quad[j - 1] = integral(1.0) - integral(0.0)
     return RadauScheme(degree, tau, deriv, quad)
 

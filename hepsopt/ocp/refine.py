@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .collocation import lagrange_basis
 from .multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .solution import PhaseSolution, Solution
 
@@ -30,11 +31,7 @@ def _gauss_integration(points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]
     g, w = 0.5 * (x + 1.0), 0.5 * w
     q = np.zeros((points, points))
     for m in range(points):
-        basis = np.poly1d([1.0])
-        for r in range(points):
-            if r != m:
-                basis *= np.poly1d([1.0, -g[r]]) / (g[m] - g[r])
-        integral = basis.integ()
+        integral = lagrange_basis(g, m).integ()
         q[:, m] = integral(g) - integral(0.0)
     return g, w, q
 
@@ -56,8 +53,9 @@ def phase_errors(dynamics: Callable[[np.ndarray, np.ndarray], np.ndarray], sol: 
     n_int = h.size
     g, w, q = _gauss_integration(sol.degree + extra_points)
     t = (b[:-1, None] + h[:, None] * g[None, :]).ravel()
-    x_poly = sol.states_at(t).reshape(-1, n_int, g.size)
-    f = np.asarray(dynamics(sol.states_at(t), sol.controls_at(t)), float).reshape(-1, n_int, g.size)
+    x_at = sol.states_at(t)
+    x_poly = x_at.reshape(-1, n_int, g.size)
+    f = np.asarray(dynamics(x_at, sol.controls_at(t)), float).reshape(-1, n_int, g.size)
     x0 = sol.x[:, ::sol.degree][:, :n_int]
     x_int = x0[:, :, None] + h[None, :, None] * np.einsum("inm,qm->inq", f, q)
     x_end = x0 + h[None, :] * np.einsum("inm,m->in", f, w)
@@ -158,6 +156,8 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
     errors. Stops early if a solve fails (the caller inspects ``result.success``).
     """
     passes: list[RefinementPass] = []
+    if cache is None:  # a cache for this call only: every new mesh is built
+        cache = TranscriptionCache(ocp, ipopt_options)
     current = transcription if transcription is not None else Transcription(ocp, meshes, ipopt_options)
     build_s = current.build_s if transcription is None else 0.0
     if result is None:
@@ -174,11 +174,6 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         if all(n.intervals == m.intervals for n, m in zip(new_meshes, current.meshes, strict=True)):
             break
         previous: Solution = result.solution
-        if cache is None:
-            current = Transcription(ocp, new_meshes, ipopt_options)
-            build_s = current.build_s
-            result = current.solve(params, previous)
-            continue
         current, build_s = cache.get(new_meshes)
         last = cache.last.get(cache.key(new_meshes))
         result = current.solve(params, last.solution, warm_from=last) if last is not None else None
