@@ -38,14 +38,11 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     Returns (output folder, report, boundary rows). ``workers`` defaults to the number of cores.
     """
     path = str(find_problem(problem))
-    base = load_problem(path)
     fixed = tuple(sorted((values or {}).items()))
-    if fixed:
-        base.with_values(dict(fixed))
     factors = [parse_vary(v, design) for v in vary]
     spec = SweepSpec(SweepConfig(path, model, vehicle, fixed, mode, timeout_s), factors, design, samples, seed)
-    spec.validate()
-    folder = Path(out) if out else Path("results") / "doe" / base.name
+    # run_sweep validates the whole design (the fixed values with every corner) before it writes anything
+    folder = Path(out) if out else Path("results") / "doe" / spec.config.base_problem.name
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     report = run_sweep(spec, folder, workers=n_workers, scheduler=scheduler, dask_local=dask_local,
                        progress=progress)
