@@ -37,7 +37,7 @@ def bench(name: str, runs: int) -> dict[str, float]:
         res = fresh.solve(p, guess)
         colds.append(res.solve_s)
         cold_iters.append(res.iterations)
-        warm = fresh.solve(p_near, res.solution, warm_from=res)
+        warm = fresh.solve(p_near, None, warm_from=res)
         warms.append(warm.solve_s)
         warm_iters.append(warm.iterations)
     out = {"build_s": statistics.median(builds), "solve_s": statistics.median(colds),

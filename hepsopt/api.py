@@ -32,15 +32,18 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
             mode: str = "optimal", model: str | None = None, vehicle: str | None = None,
             values: dict[str, float] | None = None, out: str | Path | None = None, workers: int | None = None,
             scheduler: str | None = None, dask_local: int | None = None, timeout_s: float | None = None,
-            boundary: bool = True, progress: bool = True) -> tuple[Path, SweepReport, list[dict]]:
+            boundary: bool = True, progress: bool = True, warm_start: bool = False,
+            ) -> tuple[Path, SweepReport, list[dict]]:
     """Run (or resume) a sweep and its feasibility boundary; every argument checked before any work.
 
-    Returns (output folder, report, boundary rows). ``workers`` defaults to the number of cores.
+    Returns (output folder, report, boundary rows). ``workers`` defaults to the number of cores;
+    ``warm_start``: see :class:`hepsopt.doe.SweepConfig`.
     """
     path = str(find_problem(problem))
     fixed = tuple(sorted((values or {}).items()))
     factors = [parse_vary(v, design) for v in vary]
-    spec = SweepSpec(SweepConfig(path, model, vehicle, fixed, mode, timeout_s), factors, design, samples, seed)
+    config = SweepConfig(path, model, vehicle, fixed, mode, timeout_s, warm_start)
+    spec = SweepSpec(config, factors, design, samples, seed)
     # run_sweep validates the whole design (the fixed values with every corner) before it writes anything
     folder = Path(out) if out else Path("results") / "doe" / spec.config.base_problem.name
     n_workers = workers if workers is not None else (os.cpu_count() or 1)

@@ -87,7 +87,7 @@ def cmd_doe(args: argparse.Namespace) -> int:
         args.problem, args.vary, design=args.design, samples=args.samples, seed=args.seed, mode=args.mode,
         model=args.model, vehicle=args.vehicle, values=_parse_sets(args.set), out=args.out, workers=args.workers,
         scheduler=args.scheduler, dask_local=args.dask_local, timeout_s=args.timeout_s,
-        boundary=not args.no_boundary)
+        boundary=not args.no_boundary, warm_start=args.warm_start)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(report.counts.items())) or "none new"
     rate = report.done / report.elapsed_s if report.elapsed_s > 0 else 0.0
     print(f"doe: {report.total} points ({report.skipped} already done, {report.done} run: {counts}) in "
@@ -201,6 +201,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dask-local", type=int, default=None, metavar="N", help="start a local Dask cluster of N workers")
     p.add_argument("--timeout-s", type=float, default=None, help="record a point as timeout past this many seconds")
     p.add_argument("--no-boundary", action="store_true", help="skip the bisection of the feasibility boundary")
+    p.add_argument("--warm-start", action="store_true",
+                   help="start each solve from the nearest solved point (faster; the answers may then depend on "
+                        "the order of the points, see the README)")
     p.add_argument("--out", help="output folder (default results/doe/<problem>/)")
     p.set_defaults(func=cmd_doe)
 

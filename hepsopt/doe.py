@@ -4,8 +4,9 @@ A sweep is a :class:`SweepConfig` (problem, model, vehicle, fixed values, mode) 
 from a design (:func:`grid_design`, :func:`sample_design`) over :class:`Factor` s, any numeric
 vehicle or problem parameter by its TOML name (units in the names), plus ``payload_kg`` (the mass
 above the curb mass). Points are ordered so that neighbours follow each other
-(:func:`order_points`); every worker process builds the parametric NLP once and re-solves it at
-each point it is given, warm-started from the nearest point it has already solved. The same task
+(:func:`order_points`); every worker process builds the parametric NLPs once (one per mesh shape
+its refinements meet) and re-solves them at each point it is given, from the full-envelope law like a
+single solve, or (``warm_start``) from the nearest point it has already solved. The same task
 function (:func:`run_point`, parameters in, numbers out: never a CasADi object) runs in this process,
 in a pool of processes or on a Dask cluster. Every finished point goes at once into a SQLite store
 (:class:`Store`) in the output folder; re-running the sweep skips the points already there.
@@ -182,6 +183,10 @@ class SweepConfig:
     fixed: tuple[tuple[str, float], ...] = ()
     mode: str = "optimal"
     timeout_s: float | None = None
+    #: start each solve from the nearest point this worker has solved (faster, but on this non-convex NLP
+    #: the answer may then depend on the order of the points); default: every point starts like a single
+    #: ``solve``, from the full-envelope law, so a sweep's numbers are a single solve's
+    warm_start: bool = False
 
     @functools.cached_property
     def key(self) -> str:
@@ -261,10 +266,13 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
             metrics = replay_metrics(solver, parameter_vector(vehicle, problem))
         else:
             cache = _STATE.solved.setdefault(cfg, [])
-            start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
-            res = solver.solve(vehicle, problem, start=start)
-            cache.append((z, res))
-            del cache[:-WARM_CACHE]
+            start = None
+            if config.warm_start and cache:
+                start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1]
+            res = solver.solve(vehicle, problem, warm=False, start=start)
+            if config.warm_start:
+                cache.append((z, res))
+                del cache[:-WARM_CACHE]
             metrics = solve_metrics(res)
         status, message = "optimal", ""
         if config.timeout_s is not None and time.perf_counter() - t0 > config.timeout_s:
@@ -595,7 +603,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
 
 
 def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
-    """Whether the problem has a solution at ``point`` (in this process, with the worker's warm starts)."""
+    """Whether the problem has a solution at ``point`` (in this process, on the worker's built NLPs)."""
     coords = [point["slipway_angle_deg"] / 45.0, point["friction"] / 1.5]
     res = run_point(config, point, coords)
     if res.status == "invalid":

@@ -305,13 +305,13 @@ class EgressSolver:
         return time.perf_counter() - t0
 
     def _start_guess(self, start: SolveResult | None, p: np.ndarray, run: EnvelopeRun | None,
-                     ) -> tuple[Solution, NLPResult | None]:
+                     ) -> tuple[Solution | None, NLPResult | None]:
         """The start of a solve: the previous result with its multipliers on the NLP it was solved on, its
         solution (interpolated) on another, or the envelope law."""
         if start is not None and start.solution is not None:
             base = start.extras.get("base_nlp")
             if base is not None and start.extras.get("base_transcription") is self.transcription:
-                return base.solution, base
+                return None, base
             return start.solution, None
         assert run is not None
         return Solution([self._phase_from_guess(k, run, p) for k in range(len(self.phases))]), None

@@ -73,7 +73,7 @@ def test_warm_start_returns_the_same_optimum_in_fewer_iterations():
     tr = Transcription(ocp, [Mesh.uniform(4, 3), Mesh.uniform(4, 3)])
     first = tr.solve(np.array([1.0]), _flat_guess(tr, 2, 1.0))
     cold = tr.solve(np.array([1.2]), _flat_guess(tr, 2, 1.0))
-    warm = tr.solve(np.array([1.2]), first.solution, warm_from=first)
+    warm = tr.solve(np.array([1.2]), None, warm_from=first)
     assert warm.objective == pytest.approx(cold.objective, abs=1e-7)
     assert warm.objective == pytest.approx(2.0 * math.sqrt(1.2), abs=1e-5)
     assert warm.iterations < cold.iterations

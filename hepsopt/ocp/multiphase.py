@@ -12,6 +12,7 @@ warm-started from a previous solution.
 
 from __future__ import annotations
 
+import copy
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -166,10 +167,24 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
               "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6}
 
 
+def _control_dependent_rows(phase: Phase) -> list[int]:
+    """The rows of a phase's path constraints that depend on its controls."""
+    x = ca.SX.sym("x", phase.nx)
+    u = ca.SX.sym("u", phase.nu)
+    p = ca.SX.sym("p", phase.path.size1_in(2)) if phase.path is not None else None
+    if phase.path is None:
+        return []
+    g = phase.path(x, u, p)
+    return [i for i in range(g.numel()) if ca.depends_on(g[i], u)]
+
+
 class Transcription:
     """The LGR transcription of a :class:`MultiphaseOCP` on given meshes: one parametric NLP.
 
-    Build once (``build_s`` seconds), then :meth:`solve` at any parameter vector, cold or warm.
+    Build once (``build_s`` seconds), then :meth:`solve` at any parameter vector, cold or warm. The
+    interval lengths are NLP parameters too, so the NLP depends only on the mesh's shape (intervals
+    and degree per phase): :meth:`on` gives the same built NLP on other meshes of that shape, at no
+    cost, which is what lets mesh refinement across a sweep reuse a few built NLPs.
     """
 
     def __init__(self, ocp: MultiphaseOCP, meshes: list[Mesh], ipopt_options: dict[str, Any] | None = None):
@@ -179,6 +194,7 @@ class Transcription:
         self.ocp, self.meshes = ocp, meshes
         self.ipopt_options = {**DEFAULT_IPOPT, **(ipopt_options or {})}
         p = ca.SX.sym("p", ocp.n_params)
+        fraction_syms: list[ca.SX] = []
         w_parts: list[ca.SX] = []
         lbw: list[np.ndarray] = []
         ubw: list[np.ndarray] = []
@@ -211,6 +227,8 @@ class Transcription:
                 offset += sym.numel()
                 w_parts.append(ca.vec(sym))
             self._slices.append(sl)
+            fractions = ca.SX.sym(f"h_{ph.name}", mesh.intervals)
+            fraction_syms.append(fractions)
             lbw += [np.tile(np.asarray(ph.state_lb, float) / xsc, n_nodes),
                     np.tile(np.asarray(ph.control_lb, float) / usc, n_nodes - 1),
                     np.array([ph.duration_bounds[0] / ph.duration_scale])]
@@ -229,7 +247,7 @@ class Transcription:
             defects = []
             for i in range(mesh.intervals):
                 c0 = i * k
-                h = float(mesh.fractions[i]) * duration
+                h = fractions[i] * duration
                 xi = x[:, c0:c0 + k + 1]
                 for j in range(1, k + 1):
                     slope = ca.mtimes(xi, ca.DM(scheme.derivative[:, j]))
@@ -252,10 +270,13 @@ class Transcription:
                 g_all = ph.path.map(n_nodes - 1)(x[:, 1:], u, ca.repmat(p, 1, n_nodes - 1))
                 add_g(f"{ph.name}.path", ca.vec(g_all), np.tile(ph.path_lb, n_nodes - 1),
                       np.tile(ph.path_ub, n_nodes - 1))
-                if k >= 2:
+                rows_u = _control_dependent_rows(ph)
+                if k >= 2 and rows_u:
                     # and between the collocation points, on the state and control polynomials: else the
                     # optimiser hides a jump of the control inside an interval, where the polynomial's
-                    # excursion breaks the torque and power limits unseen
+                    # excursion breaks the torque and power limits unseen. Only the rows that depend on
+                    # the controls: the state polynomial is smooth between the nodes (to the collocation
+                    # error), so a state-only row (an axle load, the wheel speed) holds there too
                     t_c = scheme.tau[1:]
                     between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
                     m_u = ca.DM(interpolation_matrix(t_c, between).T)
@@ -263,8 +284,9 @@ class Transcription:
                     xb = ca.horzcat(*[ca.mtimes(x[:, i * k:i * k + k + 1], m_x) for i in range(mesh.intervals)])
                     ub_ = ca.horzcat(*[ca.mtimes(u[:, i * k:i * k + k], m_u) for i in range(mesh.intervals)])
                     reps = between.size * mesh.intervals
-                    g_b = ph.path.map(reps)(xb, ub_, ca.repmat(p, 1, reps))
-                    add_g(f"{ph.name}.path_between", ca.vec(g_b), np.tile(ph.path_lb, reps), np.tile(ph.path_ub, reps))
+                    g_b = ph.path.map(reps)(xb, ub_, ca.repmat(p, 1, reps))[rows_u, :]
+                    add_g(f"{ph.name}.path_between", ca.vec(g_b), np.tile(np.asarray(ph.path_lb)[rows_u], reps),
+                          np.tile(np.asarray(ph.path_ub)[rows_u], reps))
         for kk in range(len(ocp.phases) - 1):
             a, b = ocp.phases[kk], ocp.phases[kk + 1]
             names = ocp.link_names(kk)
@@ -282,11 +304,11 @@ class Transcription:
         objective = ocp.objective(x0, xf, durations, p) / ocp.objective_scale
         if ocp.control_regularization > 0.0:
             # r * sum over phases of the quadrature of (u/u_scale)^2 dt / T: picks one of equal optima
-            for ph, mesh, u in zip(ocp.phases, meshes, us, strict=True):
-                weights = np.concatenate([f * radau_scheme(mesh.degree).quadrature for f in mesh.fractions])
+            for ph, mesh, u, fractions in zip(ocp.phases, meshes, us, fraction_syms, strict=True):
+                weights = ca.kron(fractions, ca.DM(radau_scheme(mesh.degree).quadrature))
                 usc = np.asarray(ph.control_scale, dtype=float)
                 objective += ocp.control_regularization * ca.sum2(
-                    ca.sum1((u / ca.repmat(ca.DM(usc), 1, u.shape[1])) ** 2) * ca.DM(weights).T)
+                    ca.sum1((u / ca.repmat(ca.DM(usc), 1, u.shape[1])) ** 2) * weights.T)
         self.w = ca.vertcat(*w_parts)
         self.lbw, self.ubw = np.concatenate(lbw), np.concatenate(ubw)
         # common subexpressions (the parameter-only terms every collocation point repeats) computed once
@@ -295,12 +317,29 @@ class Transcription:
         g_parts = [g_all[:-1]]
         self.g = ca.vertcat(*g_parts)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
-        self.p = p
-        self._nlp = {"x": self.w, "p": p, "f": objective, "g": self.g}
+        p_all = ca.vertcat(p, *fraction_syms)
+        self._nlp = {"x": self.w, "p": p_all, "f": objective, "g": self.g}
         self._solvers: dict[str, ca.Function] = {}
         self._solver("cold")
-        self.constraint_function = ca.Function("g", [self.w, p], [self.g])
+        self.constraint_function = ca.Function("g", [self.w, p_all], [self.g])
         self.build_s = time.perf_counter() - t0
+
+    @staticmethod
+    def shape(meshes: list[Mesh]) -> tuple[tuple[int, int], ...]:
+        """What an NLP depends on: (intervals, degree) per phase."""
+        return tuple((m.intervals, m.degree) for m in meshes)
+
+    def on(self, meshes: list[Mesh]) -> Transcription:
+        """This NLP (the same built solvers) on other meshes of the same :meth:`shape`."""
+        if self.shape(meshes) != self.shape(self.meshes):
+            raise ValueError(f"mesh shape {self.shape(meshes)} is not this NLP's {self.shape(self.meshes)}")
+        view = copy.copy(self)
+        view.meshes = [Mesh(np.asarray(m.fractions, float).copy(), m.degree) for m in meshes]
+        return view
+
+    def nlp_parameters(self, params: np.ndarray) -> np.ndarray:
+        """The NLP's parameter vector: the OCP's parameters, then every phase's interval fractions."""
+        return np.concatenate([np.asarray(params, float).ravel(), *[m.fractions for m in self.meshes]])
 
     def _solver(self, mode: str) -> ca.Function:
         """The IPOPT instance for a start ``mode``: cold, primal (a good guess) or warm (with multipliers)."""
@@ -358,18 +397,21 @@ class Transcription:
         return Guess(states, controls, np.array(durations))
 
     # --- solving ----------------------------------------------------------------------------------
-    def solve(self, params: np.ndarray, guess: Guess | Solution, warm_from: NLPResult | None = None,
+    def solve(self, params: np.ndarray, guess: Guess | Solution | None, warm_from: NLPResult | None = None,
               primal: bool = False) -> NLPResult:
         """Solve at parameter vector ``params`` from a guess.
 
-        ``warm_from``: start from that result's variables and multipliers (same mesh); ``primal``: the
-        guess is close to the solution (small initial barrier, no push away from the bounds). Each start
-        mode has its own IPOPT instance, built on first use.
+        ``warm_from``: start with that result's multipliers (an NLP of the same shape), and from its
+        variables when ``guess`` is None; ``primal``: the guess is close to the solution (small initial
+        barrier, no push away from the bounds). Each start mode has its own IPOPT instance, built on
+        first use.
         """
+        if guess is None and warm_from is None:
+            raise ValueError("a guess or a result to warm-start from")
         if isinstance(guess, Solution):
             guess = self.guess_from_solution(guess)
-        w0 = self.pack(guess) if warm_from is None else warm_from.w
-        args: dict[str, Any] = {"x0": w0, "p": np.asarray(params, float), "lbx": self.lbw, "ubx": self.ubw,
+        w0 = self.pack(guess) if guess is not None else warm_from.w  # type: ignore[union-attr]
+        args: dict[str, Any] = {"x0": w0, "p": self.nlp_parameters(params), "lbx": self.lbw, "ubx": self.ubw,
                                 "lbg": self.lbg, "ubg": self.ubg}
         mode = "primal" if primal else "cold"
         if warm_from is not None:
@@ -389,6 +431,6 @@ class Transcription:
 
     def constraint_violation(self, w: np.ndarray, params: np.ndarray) -> dict[str, float]:
         """Largest violation (in scaled units) of each constraint block at ``w``."""
-        g = np.asarray(self.constraint_function(w, params)).ravel()
+        g = np.asarray(self.constraint_function(w, self.nlp_parameters(params))).ravel()
         viol = np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)
         return {name: float(viol[a:b].max(initial=0.0)) for name, a, b in self.constraint_blocks}

@@ -65,20 +65,44 @@ def phase_errors(dynamics: Callable[[np.ndarray, np.ndarray], np.ndarray], sol: 
     return np.where(h > 0.0, err.max(axis=0), 0.0)
 
 
-def refined_mesh(mesh: Mesh, errors: np.ndarray, tol: float, max_intervals: int) -> Mesh:
-    """Split every interval whose error exceeds ``tol``; at most ``max_intervals`` intervals."""
-    parts: list[float] = []
+#: growth of the interval counts a refinement may arrive at (each count the last times 1.5, rounded up)
+LADDER_GROWTH = 1.5
+
+
+def ladder_count(needed: int, base: int, cap: int) -> int:
+    """The smallest count of the ladder ``base, ceil(1.5 base), ...`` that holds ``needed`` intervals,
+    at most ``cap``. Refinement pads every mesh to such a count, so the meshes of a sweep have only a
+    few shapes and each shape's NLP is built once (the interval lengths are NLP parameters)."""
+    count = max(int(base), 1)
+    while count < needed and count < cap:
+        count = max(count + 1, math.ceil(LADDER_GROWTH * count))
+    return int(min(max(count, needed), cap))
+
+
+def refined_mesh(mesh: Mesh, errors: np.ndarray, tol: float, max_intervals: int, base: int | None = None) -> Mesh:
+    """Split every interval whose error exceeds ``tol``; at most ``max_intervals`` intervals.
+
+    An interval is split into ``ceil((error/tol)^(1/(K+1)))`` (2 to 4) equal parts. With ``base`` (the
+    phase's initial count) the total is then padded up to :func:`ladder_count`: one more part at a
+    time goes to the interval whose parts have the largest predicted error, error / parts^(K+1).
+    """
     budget = max_intervals - mesh.intervals
     order = np.argsort(-errors)
     splits = np.ones(mesh.intervals, dtype=int)
+    finite = np.where(np.isfinite(errors), errors, 1e6 * tol)
     for i in order:
         if errors[i] <= tol or budget <= 0:
             continue
-        ratio = errors[i] / tol if np.isfinite(errors[i]) else 1e6
-        n = int(min(4, max(2, math.ceil(ratio ** (1.0 / (mesh.degree + 1))))))
+        n = int(min(4, max(2, math.ceil((finite[i] / tol) ** (1.0 / (mesh.degree + 1))))))
         n = min(n, budget + 1)
         splits[i] = n
         budget -= n - 1
+    if base is not None and splits.sum() > mesh.intervals:
+        target = ladder_count(int(splits.sum()), base, max(max_intervals, mesh.intervals))
+        while splits.sum() < target:
+            predicted = finite / splits.astype(float) ** (mesh.degree + 1)
+            splits[int(np.argmax(predicted))] += 1
+    parts: list[float] = []
     for frac, n in zip(mesh.fractions, splits, strict=True):
         parts += [frac / n] * n
     return Mesh(np.array(parts), mesh.degree)
@@ -99,42 +123,40 @@ class RefinementPass:
 
 
 class TranscriptionCache:
-    """Built NLPs by mesh, least recently used first out, with the last solution on each.
+    """Built NLPs by mesh shape, least recently used first out.
 
-    A refinement that arrives at a mesh seen before (the same intervals split at a neighbouring
-    parameter value) reuses its NLP instead of rebuilding it, and starts from the last solution found
-    on it, multipliers included.
+    The interval lengths are NLP parameters (:meth:`Transcription.on`), so a refinement that arrives
+    at a shape seen before (at this parameter value or a neighbouring one) reuses its NLP instead of
+    rebuilding it.
     """
 
     def __init__(self, ocp: MultiphaseOCP, ipopt_options: dict | None = None, size: int = 24):
         self.ocp, self.ipopt_options, self.size = ocp, ipopt_options, size
         self._items: dict[tuple, Transcription] = {}
-        self.last: dict[tuple, NLPResult] = {}
         self.hits = self.misses = 0
 
     @staticmethod
     def key(meshes: list[Mesh]) -> tuple:
-        """The identity of a mesh (degrees and interval fractions to 1e-12)."""
-        return tuple((m.degree, tuple(np.round(m.fractions, 12))) for m in meshes)
+        """The identity of an NLP: (intervals, degree) per phase."""
+        return Transcription.shape(meshes)
 
     def add(self, transcription: Transcription) -> None:
         """Keep an NLP built elsewhere (the initial mesh's)."""
         self._items[self.key(transcription.meshes)] = transcription
 
     def get(self, meshes: list[Mesh]) -> tuple[Transcription, float]:
-        """The NLP on ``meshes`` and the seconds spent building it (0 when it was cached)."""
+        """The NLP on ``meshes`` and the seconds spent building it (0 when its shape was cached)."""
         k = self.key(meshes)
         if k in self._items:
             self.hits += 1
             self._items[k] = self._items.pop(k)  # most recently used last
-            return self._items[k], 0.0
+            return self._items[k].on(meshes), 0.0
         self.misses += 1
         tr = Transcription(self.ocp, meshes, self.ipopt_options)
         self._items[k] = tr
         while len(self._items) > self.size:
             old = next(iter(self._items))
             del self._items[old]
-            self.last.pop(old, None)
         return tr, tr.build_s
 
 
@@ -146,12 +168,14 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
     """Solve, estimate the collocation error, refine and re-solve until the error is below ``tol``.
 
     ``transcription``: an NLP already built on ``meshes`` (reused); ``result``: its solution at
-    ``params`` (then the first solve is skipped). ``cache``: reuse the NLPs of meshes met before, each
-    warm-started from its last solution with its multipliers (falling back to the interpolated solution
-    of the previous pass). A new mesh starts from the interpolated solution in IPOPT's default mode,
-    which took fewer iterations than the small-barrier primal mode (25 against 313 from the optimum of
-    ``paper_transition``). The meshes depend only on the solutions, so the same problem at the same
-    parameters refines the same way whatever the start (where the NLP has one optimum). Returns the
+    ``params`` (then the first solve is skipped). ``cache``: reuse the NLPs of mesh shapes met before
+    (the base counts are ``meshes``' intervals: every refined mesh is padded to a ladder count, so a
+    sweep meets only a few shapes). Each new mesh starts from the previous pass's solution interpolated
+    onto it, in IPOPT's default mode: fewer iterations than the small-barrier primal mode (25 against
+    313 from the optimum of ``paper_transition``), and fewer than from the last solution on the same
+    shape at a neighbouring parameter with its multipliers (7.4 s against 11.7 s of IPOPT over 12 points
+    of a sweep). The meshes depend only on the solutions, so the same problem at the same parameters refines
+    the same way whatever the start (where the NLP has one optimum). Returns the
     final transcription (its solver reusable), the final result, the passes and the final interval
     errors. Stops early if a solve fails (the caller inspects ``result.success``).
     """
@@ -170,19 +194,13 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
                                      result.iterations, result.status, build_s, result.solve_s))
         if not result.success or max(worst) <= tol or index == max_passes:
             break
-        new_meshes = [refined_mesh(m, e, tol, max_intervals) for m, e in zip(current.meshes, errs, strict=True)]
+        new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals)
+                      for m, e, base in zip(current.meshes, errs, meshes, strict=True)]
         if all(n.intervals == m.intervals for n, m in zip(new_meshes, current.meshes, strict=True)):
             break
         previous: Solution = result.solution
         current, build_s = cache.get(new_meshes)
-        last = cache.last.get(cache.key(new_meshes))
-        result = current.solve(params, last.solution, warm_from=last) if last is not None else None
-        if result is None or not result.success:
-            spent = result.solve_s if result is not None else 0.0
-            result = current.solve(params, previous)
-            result.solve_s += spent
-        if result.success:
-            cache.last[cache.key(new_meshes)] = result
+        result = current.solve(params, previous)
     return current, result, passes, errs
 
 
