@@ -1,5 +1,6 @@
 """DOE throughput: points per second of a 100-point sweep (10 slipway angles x 10 frictions) with 1 and
-2 worker processes, and the speed-up of re-solving the parametric NLP over building one NLP per point.
+2 worker processes, and the speed-up of re-solving the parametric NLPs over building them at every point
+(re-solving as a sweep does, and warm-started from the previous point as ``--warm-start`` does).
 
     python benchmarks/bench_doe.py [--points 100] [--rebuild-points 5] [problem ...]
 
@@ -37,9 +38,10 @@ def sweep_rate(name: str, points: int, workers: int) -> tuple[float, dict[str, i
         return rep.done / (time.perf_counter() - t0), rep.counts
 
 
-def rebuild_vs_resolve(name: str, n: int) -> tuple[float, float]:
-    """Median seconds per point: a new solver (build + cold solve) at each point, and one solver re-solved
-    (warm) along the same points."""
+def rebuild_vs_resolve(name: str, n: int) -> tuple[float, float, float]:
+    """Median seconds per point along the same points: a new solver (build + solve) at each point; one
+    solver re-solved as a sweep does (every point from the envelope law, the NLPs of every mesh shape
+    kept); and that solver warm-started from the previous point (``--warm-start``)."""
     base = load_problem(name)
     points = grid_design([parse_vary(f) for f in vary_flags(name, n * n)])[:n]
     rebuild = []
@@ -48,15 +50,21 @@ def rebuild_vs_resolve(name: str, n: int) -> tuple[float, float]:
         t0 = time.perf_counter()
         EgressSolver(pb).solve(pb.vehicle(), pb)
         rebuild.append(time.perf_counter() - t0)
-    solver = EgressSolver(base)
-    solver.solve(base.vehicle(), base)
-    resolve = []
-    for pt in points:
-        pb = base.with_values(pt)
-        t0 = time.perf_counter()
-        solver.solve(pb.vehicle(), pb)
-        resolve.append(time.perf_counter() - t0)
-    return statistics.median(rebuild), statistics.median(resolve)
+    out = [statistics.median(rebuild)]
+    for warm in (False, True):
+        solver = EgressSolver(base)
+        solver.solve(base.vehicle(), base)
+        for pt in points:  # one pass to meet the mesh shapes, as a sweep does after its first points
+            pb = base.with_values(pt)
+            solver.solve(pb.vehicle(), pb, warm=warm)
+        times = []
+        for pt in points:
+            pb = base.with_values(pt)
+            t0 = time.perf_counter()
+            solver.solve(pb.vehicle(), pb, warm=warm)
+            times.append(time.perf_counter() - t0)
+        out.append(statistics.median(times))
+    return out[0], out[1], out[2]
 
 
 def main() -> None:
@@ -66,12 +74,13 @@ def main() -> None:
     parser.add_argument("--rebuild-points", type=int, default=5)
     args = parser.parse_args()
     print(f"{'problem':<18} {'pts/s 1 worker':>15} {'pts/s 2 workers':>16} {'2w/1w':>6} "
-          f"{'rebuild s/pt':>13} {'re-solve s/pt':>14} {'speed-up':>9}  statuses")
+          f"{'rebuild s/pt':>13} {'re-solve s/pt':>14} {'speed-up':>9} {'warm s/pt':>10} {'speed-up':>9}  statuses")
     for name in args.problems:
         r1, c1 = sweep_rate(name, args.points, 1)
         r2, _ = sweep_rate(name, args.points, 2)
-        rb, rs = rebuild_vs_resolve(name, args.rebuild_points)
-        print(f"{name:<18} {r1:>15.2f} {r2:>16.2f} {r2 / r1:>6.2f} {rb:>13.2f} {rs:>14.3f} {rb / rs:>8.1f}x  {c1}")
+        rb, rs, rw = rebuild_vs_resolve(name, args.rebuild_points)
+        print(f"{name:<18} {r1:>15.2f} {r2:>16.2f} {r2 / r1:>6.2f} {rb:>13.2f} {rs:>14.3f} {rb / rs:>8.1f}x "
+              f"{rw:>10.3f} {rb / rw:>8.1f}x  {c1}")
 
 
 if __name__ == "__main__":

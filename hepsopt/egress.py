@@ -26,7 +26,7 @@ from .ocp.solution import PhaseSolution, Solution
 from .physics.options import ModelOptions
 from .physics.powertrain import wheel_force_from_torque
 from .problems import Problem
-from .simulate import Trajectory, simulate
+from .simulate import ControlLaw, Trajectory, simulate
 from .vehicle import NAMES, Vehicle
 
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
@@ -150,15 +150,11 @@ class EgressSolver:
         trajs: list[Trajectory] = []
         t_total = 0.0
         for mp, s_end in zip(self.phases, ends, strict=True):
-            pol, to_sim = mp.policy, mp.to_simulator
-
-            def control(t: float, x: np.ndarray, pol: ca.Function = pol, to_sim: ca.Function = to_sim) -> np.ndarray:
-                u = pol(x[:3], p)
-                return np.asarray(to_sim(x[:3], u, p)).ravel()
             v_start = max(v0, 1e-6) if mp.name == "water" else max(v0, 0.02)
             traj = simulate(mp.name, mission.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
-                            s_end=float(s_end), control=control, n_out=200, eps=self.eps, rtol=1e-8, atol=1e-9)
+                            s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
+                            rtol=1e-8, atol=1e-9)
             traj.states["E_batt"] = traj.states["E_batt"] + e0
             traj.t = traj.t + t_total
             trajs.append(traj)

@@ -120,8 +120,9 @@ class MissionPhase:
     """An egress phase: the generic OCP phase plus the Functions that report and replay it.
 
     ``to_simulator(x, u, p) -> [F_wheel, thrust, P_shaft]`` (the simulator's controls);
-    ``policy(x, p) -> u``: the full-envelope control law (traction-limited); ``outputs(x, u, p)``
-    every named force and power (``output_names``).
+    ``policy(x, p) -> u``: the full-envelope control law (traction-limited); ``envelope_law(x, p)``:
+    that law as the simulator's controls; ``outputs(x, u, p)`` every named force and power
+    (``output_names``).
     """
 
     name: str
@@ -131,6 +132,7 @@ class MissionPhase:
     outputs: ca.Function
     output_names: tuple[str, ...]
     eps: float
+    envelope_law: ca.Function
 
 
 def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any) -> Any:  # noqa: N803
@@ -228,7 +230,8 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -
         state_scale=np.array([10.0, 2.0, 1.0e4]), control_scale=np.array([50.0, 20.0]),
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
-    return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps)
+    envelope_law = ca.Function(f"{phase}_envelope_law", [x, p], [to_sim(x, policy(x, p), p)])
+    return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law)
 
 
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:

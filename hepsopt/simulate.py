@@ -119,6 +119,29 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
     return rhs, env, xdot_f, closed, names
 
 
+@dataclass(frozen=True)
+class ControlLaw:
+    """A state-feedback law as a CasADi Function: ``function(x, q) -> [F_wheel, thrust, P_shaft]`` of the
+    first three states ``x = [s, v, E_batt]`` and its own parameters ``q`` (``params``). The simulator
+    fuses it with the dynamics into one Function, one call per right-hand side (a Python callback
+    costs three)."""
+
+    function: ca.Function
+    params: np.ndarray
+
+
+@functools.lru_cache(maxsize=64)
+def _closed_loop(phase: str, options: ModelOptions, eps: float, law: ca.Function) -> tuple[ca.Function, ca.Function]:
+    """``xdot(x, p, q)`` under ``law`` and the batched law ``u(X, Q)`` on the simulator's 4-state x."""
+    x = ca.SX.sym("x", len(STATE_NAMES))
+    p = ca.SX.sym("p", len(NAMES) + 1)
+    q = ca.SX.sym("q", law.size1_in(1))
+    _, _, xdot_f, _, _ = phase_functions(phase, options, eps)
+    u = law(x[:3], q)
+    return (ca.Function(f"{phase}_closed_law", [x, p, q], [xdot_f(x, u, p)]),
+            ca.Function(f"{phase}_law", [x, q], [u]))
+
+
 def parameter_vector(vehicle: Vehicle, angle_rad: float) -> np.ndarray:
     """The simulator's parameter vector for a vehicle and a road/slipway angle (rad)."""
     return np.array([*vehicle.to_vector(), float(angle_rad)])
@@ -126,26 +149,34 @@ def parameter_vector(vehicle: Vehicle, angle_rad: float) -> np.ndarray:
 
 def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: float = 0.0, s0: float = 0.0,
              v0: float = 0.0, t_end: float = 60.0, s_end: float | None = None, v_target: float | None = None,
-             control: Callable[[float, np.ndarray], np.ndarray] | None = None, n_out: int = 600,
+             control: Callable[[float, np.ndarray], np.ndarray] | ControlLaw | None = None, n_out: int = 600,
              rtol: float = 1e-9, atol: float = 1e-10, stall_speed: float = 1e-3,
              max_step: float = np.inf, eps: float = 0.0) -> Trajectory:
     """Integrate one phase from (s0, v0) until ``s_end``, ``v_target``, a stall or ``t_end``.
 
-    ``control(t, x) -> [F_wheel, thrust, P_shaft]`` replaces the envelope law (used to replay an
-    optimal solution; ``eps`` is then the optimiser's smoothing). Returns a :class:`Trajectory` sampled
-    at ``n_out`` points plus the end,
-    with ``status`` one of ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events``
+    ``control(t, x) -> [F_wheel, thrust, P_shaft]`` (a callable, or a :class:`ControlLaw`) replaces the
+    envelope law (used to replay an optimal solution; ``eps`` is then the optimiser's smoothing).
+    Returns a :class:`Trajectory` sampled at ``n_out`` points plus the end, with ``status`` one of
+    ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events``
     (``t_emerged`` when the hull leaves the water on a slipway).
     """
     rhs, env, xdot_f, closed, names = phase_functions(phase, options, eps)
     p = parameter_vector(vehicle, angle_rad)
+    fused = batched = None
+    if isinstance(control, ControlLaw):
+        fused, batched = _closed_loop(phase, options, eps, control.function)
+        q = np.asarray(control.params, dtype=float)
 
     def law(t: float, x: np.ndarray) -> np.ndarray:
+        if batched is not None:
+            return np.asarray(batched(x, q)).ravel()
         if control is not None:
-            return np.asarray(control(t, x), dtype=float)
+            return np.asarray(control(t, x), dtype=float)  # type: ignore[operator]
         return np.asarray(env(x, p)).ravel()
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
+        if fused is not None:
+            return np.asarray(fused(x, p, q)).ravel()
         if control is None:
             return np.asarray(closed(x, p)).ravel()
         return np.asarray(xdot_f(x, law(t, x), p)).ravel()
@@ -197,6 +228,8 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     xs[:, -1] = sol.y[:, -1]
     if control is None:
         us = np.asarray(env.map(t.size)(xs, np.tile(p[:, None], t.size)))
+    elif batched is not None:
+        us = np.asarray(batched(xs, np.tile(q[:, None], t.size)))
     else:
         us = np.column_stack([law(ti, xs[:, i]) for i, ti in enumerate(t)])
     outs = np.asarray(rhs.map(t.size)(xs, us, np.tile(p[:, None], t.size))[1])

@@ -73,3 +73,26 @@ def test_replaying_a_control_function_equals_the_envelope(vehicle):
     p = parameter_vector(vehicle, 0.0)
     again = simulate("land", vehicle, CONSISTENT, t_end=10.0, control=lambda t, x: np.asarray(env_f(x, p)).ravel())
     assert again.v[-1] == pytest.approx(env.v[-1], rel=1e-8)
+
+
+def test_a_casadi_control_law_equals_the_same_law_as_a_callback(vehicle):
+    """The fused ControlLaw path (one Function call per right-hand side) integrates the same law as the
+    Python callback, on the slipway with its emergence event."""
+    import casadi as ca
+
+    from hepsopt.simulate import ControlLaw, parameter_vector, phase_functions
+
+    _, env_f, _, _, _ = phase_functions("transition", CONSISTENT)
+    p = parameter_vector(vehicle, 5 * DEG)
+    x3 = ca.SX.sym("x", 3)
+    q = ca.SX.sym("q", p.size)
+    seventy = ca.Function("seventy", [x3, q], [0.7 * env_f(ca.vertcat(x3, 0.0), q)])  # 70 % of the envelope
+    kw = {"angle_rad": 5 * DEG, "v0": 0.5, "s_end": 2.0, "t_end": 30.0}
+    fused = simulate("transition", vehicle, CONSISTENT, control=ControlLaw(seventy, p), **kw)
+    callback = simulate("transition", vehicle, CONSISTENT,
+                        control=lambda t, x: np.asarray(seventy(x[:3], p)).ravel(), **kw)
+    full = simulate("transition", vehicle, CONSISTENT, **kw)
+    assert fused.status == callback.status == "distance"
+    assert fused.t[-1] == pytest.approx(callback.t[-1], rel=1e-9)
+    assert fused.outputs["F_wheel"] == pytest.approx(callback.outputs["F_wheel"], rel=1e-9)
+    assert fused.t[-1] > full.t[-1] * 1.1  # less push is slower: the law really was applied
