@@ -66,7 +66,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     paths = write_solution(result, problem, vehicle, model, out)
     paths += plot_solution(result.outputs, problem.phases, out, problem.name)
     for ps in result.passes:
-        print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}, "
+        corners = f", {ps.corners} corner intervals" if ps.corners else ""
+        print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}{corners}, "
               f"{ps.iterations} iterations ({ps.status}), build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
     print(format_summary(result, problem))
     print(f"wrote {out}/solution.json, trajectory.csv and {len(paths) - 2} figures")

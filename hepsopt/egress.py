@@ -247,7 +247,7 @@ class EgressSolver:
             final_tr, res, passes, _ = solve_refined(
                 tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
                 max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
-                result=res, cache=self._cache)
+                result=res, cache=self._cache, corner_resolution=float(mesh_cfg["corner_resolution"]))
             later = passes[1:]
             timing["build_s"] += sum(ps.build_s for ps in later)
             timing["solve_s"] += sum(ps.solve_s for ps in later)

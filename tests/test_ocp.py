@@ -9,7 +9,7 @@ from scipy.optimize import brentq
 
 from hepsopt.ocp.collocation import interpolation_matrix, radau_scheme
 from hepsopt.ocp.multiphase import Guess, Mesh, MultiphaseOCP, Phase, Transcription
-from hepsopt.ocp.refine import phase_errors
+from hepsopt.ocp.refine import TranscriptionCache, ladder_count, phase_errors, refined_mesh
 
 
 def test_radau_scheme_differentiates_and_integrates_polynomials_exactly():
@@ -85,10 +85,7 @@ def _cycloid_time(xf, yf, g):
     return phi * math.sqrt(radius / g)
 
 
-@pytest.mark.parametrize("xf, yf", [(2.0, 1.0), (1.0, 1.0)])
-def test_brachistochrone_matches_the_cycloid(xf, yf):
-    """x' = v sin(theta), y' = v cos(theta) (y down), v' = g cos(theta): the cycloid's time."""
-    g = 9.81
+def _brachistochrone(g=9.81):
     x = ca.SX.sym("x", 3)
     u = ca.SX.sym("u", 1)
     p = ca.SX.sym("p", 2)
@@ -99,11 +96,22 @@ def test_brachistochrone_matches_the_cycloid(xf, yf):
     e = ca.vertcat(x0, xfin[0] - p[0], xfin[1] - p[1])
     ocp = MultiphaseOCP([ph], 2, ca.Function("J", [x0, xfin, durations, p], [durations[0]]),
                         ca.Function("b", [x0, xfin, durations, p], [e]), np.zeros(5), np.zeros(5))
+    return ocp, f
+
+
+def _slide_guess(mesh, xf, yf):
+    tau = mesh.state_nodes()
+    return Guess([np.vstack([xf * tau, yf * tau, 3.0 * tau])], [np.full((1, tau.size - 1), 1.0)], np.array([1.0]))
+
+
+@pytest.mark.parametrize("xf, yf", [(2.0, 1.0), (1.0, 1.0)])
+def test_brachistochrone_matches_the_cycloid(xf, yf):
+    """x' = v sin(theta), y' = v cos(theta) (y down), v' = g cos(theta): the cycloid's time."""
+    g = 9.81
+    ocp, f = _brachistochrone(g)
     mesh = Mesh.uniform(10, 4)
     tr = Transcription(ocp, [mesh])
-    tau = mesh.state_nodes()
-    guess = Guess([np.vstack([xf * tau, yf * tau, 3.0 * tau])], [np.full((1, tau.size - 1), 1.0)], np.array([1.0]))
-    res = tr.solve(np.array([xf, yf]), guess)
+    res = tr.solve(np.array([xf, yf]), _slide_guess(mesh, xf, yf))
     assert res.success
     assert res.objective == pytest.approx(_cycloid_time(xf, yf, g), abs=1e-5)
     # energy: v = sqrt(2 g y) along the optimum
@@ -111,3 +119,44 @@ def test_brachistochrone_matches_the_cycloid(xf, yf):
     assert np.allclose(sol.x[2], np.sqrt(2 * g * np.maximum(sol.x[1], 0.0)), atol=1e-4)
     errors = phase_errors(lambda xx, uu: f(xx, uu, [xf, yf]), sol, np.ones(3) * 1e-3)
     assert errors.max() < 1e-5
+
+
+def test_one_built_nlp_serves_every_mesh_of_its_shape():
+    """The interval lengths are NLP parameters: the uniform mesh's NLP, moved onto a graded mesh of the
+    same shape, gives what an NLP built on the graded mesh gives, and the cycloid's time."""
+    ocp, _ = _brachistochrone()
+    graded = Mesh(np.array([0.02, 0.03, 0.05, 0.1, 0.1, 0.1, 0.1, 0.15, 0.15, 0.2]), 4)
+    cache = TranscriptionCache(ocp)
+    uniform, built = cache.get([Mesh.uniform(10, 4)])
+    moved, again = cache.get([graded])
+    assert built > 0.0 and again == 0.0 and cache.misses == 1 and cache.hits == 1
+    fresh = Transcription(ocp, [graded])
+    params = np.array([2.0, 1.0])
+    a = moved.solve(params, _slide_guess(graded, 2.0, 1.0))
+    b = fresh.solve(params, _slide_guess(graded, 2.0, 1.0))
+    assert a.success and b.success
+    assert a.objective == pytest.approx(b.objective, rel=1e-10)
+    assert np.allclose(a.w, b.w, atol=1e-8)
+    assert a.solution.phases[0].fractions == pytest.approx(graded.fractions)
+    assert a.objective == pytest.approx(_cycloid_time(2.0, 1.0, 9.81), abs=1e-5)
+    u = uniform.solve(params, _slide_guess(Mesh.uniform(10, 4), 2.0, 1.0))  # the original mesh is untouched
+    assert u.solution.phases[0].fractions == pytest.approx(np.full(10, 0.1))
+    with pytest.raises(ValueError, match="shape"):
+        uniform.on([Mesh.uniform(9, 4)])
+
+
+def test_refinement_splits_by_the_error_and_pads_to_the_ladder():
+    # the ladder from 10: 10, 15, 23, 35, 53, 80 (each the last times 1.5, rounded up), capped
+    assert [ladder_count(n, 10, 80) for n in (10, 11, 16, 24, 36, 60, 200)] == [10, 15, 23, 35, 53, 80, 80]
+    assert ladder_count(7, 4, 80) == 9  # 4, 6, 9
+    # K = 3, tol 1e-6: 1e-3 -> ceil(1000^(1/4)) = 6, capped at 4 parts; 1e-5 -> ceil(10^(1/4)) = 2 parts;
+    # 8 intervals padded to 9 (ladder from 4): the extra part goes where error / parts^4 is largest,
+    # 1e-3/4^4 = 3.9e-6 (interval 0) against 1e-5/2^4 = 6.3e-7
+    mesh = refined_mesh(Mesh.uniform(4, 3), np.array([1e-3, 1e-8, 1e-8, 1e-5]), 1e-6, 80, base=4)
+    assert mesh.fractions == pytest.approx([0.05] * 5 + [0.25, 0.25] + [0.125] * 2)
+    unpadded = refined_mesh(Mesh.uniform(4, 3), np.array([1e-3, 1e-8, 1e-8, 1e-5]), 1e-6, 80)
+    assert unpadded.intervals == 8
+    assert refined_mesh(Mesh.uniform(4, 3), np.full(4, 1e-7), 1e-6, 80, base=4).intervals == 4  # nothing to do
+    # a marked interval (a corner of the control) is halved on top, unpadded
+    marked = refined_mesh(Mesh.uniform(4, 3), np.full(4, 1e-7), 1e-6, 80, base=4, split=np.array([0, 1, 0, 0]))
+    assert marked.fractions == pytest.approx([0.25, 0.125, 0.125, 0.25, 0.25])

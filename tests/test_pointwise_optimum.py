@@ -8,6 +8,8 @@ to the largest the torque, power and traction limits leave; the optimiser must c
 not much slower.
 """
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -75,13 +77,34 @@ def pointwise_min_time(problem) -> float:
     return total
 
 
+@pytest.fixture(scope="module")
+def reference() -> float:
+    return pointwise_min_time(load_problem("paper_transition"))
+
+
 @pytest.mark.slow
-def test_min_time_transition_is_within_2e4_of_the_pointwise_optimum():
+def test_min_time_transition_is_within_2e4_of_the_pointwise_optimum(reference):
     problem = load_problem("paper_transition")
-    reference = pointwise_min_time(problem)
     res = EgressSolver(problem).solve(problem.vehicle())
     # no faster than the best any control can do; slower by what the control polynomials lose at the two
-    # corners of the optimal control (traction handing over to power, the switch to wheels only): 1.3e-4
+    # corners of the optimal control (traction handing over to power, the switch to wheels only): 5e-5
     assert res.final_time_s >= reference * (1 - 2e-6)
     assert res.final_time_s == pytest.approx(reference, rel=2e-4)
     assert reference < res.envelope_time_s * (1 - 0.01)  # the paper's envelope law is 1.8 % slower
+
+
+@pytest.mark.slow
+def test_refining_the_corners_of_the_control_closes_the_gap(reference, tmp_path):
+    """With ``corner_resolution`` the intervals where a limit starts or stops binding are halved until
+    they are shorter than 0.5 % of the phase: the optimiser comes within 5e-6 of the pointwise optimum
+    (measured 1.1e-6, against 4.8e-5 without), and still not below it."""
+    text = (Path(__file__).parents[1] / "problems" / "paper_transition.toml").read_text()
+    assert "max_intervals = 80" in text
+    path = tmp_path / "corners.toml"
+    path.write_text(text.replace("max_intervals = 80", "max_intervals = 160\ncorner_resolution = 5e-3"))
+    problem = load_problem(str(path))
+    res = EgressSolver(problem).solve(problem.vehicle())
+    assert res.passes[0].corners > 0 and res.passes[-1].corners == 0
+    assert res.verification["max_rel_error"] < 1e-4
+    assert res.final_time_s >= reference * (1 - 2e-6)
+    assert res.final_time_s == pytest.approx(reference, rel=5e-6)

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -142,3 +143,12 @@ def test_malformed_problem_file_is_a_one_line_error(tmp_path):
     bad.write_text("name = [unclosed\n")
     r = _run("solve", str(bad))
     assert r.returncode == 2 and "is not valid TOML" in r.stderr
+
+
+def test_a_mesh_option_out_of_range_is_a_one_line_error(tmp_path):
+    text = (Path(__file__).parents[1] / "problems" / "paper_transition.toml").read_text()
+    bad = tmp_path / "corners.toml"
+    bad.write_text(text.replace("max_passes = 6", "max_passes = 6\ncorner_resolution = 0.7"))
+    r = _run("solve", str(bad))
+    assert r.returncode == 2 and "[mesh] corner_resolution = 0.7: allowed 0 to 0.5" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1

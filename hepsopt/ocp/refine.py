@@ -79,12 +79,16 @@ def ladder_count(needed: int, base: int, cap: int) -> int:
     return int(min(max(count, needed), cap))
 
 
-def refined_mesh(mesh: Mesh, errors: np.ndarray, tol: float, max_intervals: int, base: int | None = None) -> Mesh:
-    """Split every interval whose error exceeds ``tol``; at most ``max_intervals`` intervals.
+def refined_mesh(mesh: Mesh, errors: np.ndarray, tol: float, max_intervals: int, base: int | None = None,
+                 split: np.ndarray | None = None) -> Mesh:
+    """Split every interval whose error exceeds ``tol``, and halve those ``split`` marks; at most
+    ``max_intervals`` intervals.
 
     An interval is split into ``ceil((error/tol)^(1/(K+1)))`` (2 to 4) equal parts. With ``base`` (the
     phase's initial count) the total is then padded up to :func:`ladder_count`: one more part at a
-    time goes to the interval whose parts have the largest predicted error, error / parts^(K+1).
+    time goes to the interval whose parts have the largest predicted error, error / parts^(K+1). The
+    marked intervals (corners of the control, see :func:`corner_intervals`) are split in two on top,
+    unpadded: padding them would spread parts where the error does not ask for them.
     """
     budget = max_intervals - mesh.intervals
     order = np.argsort(-errors)
@@ -102,6 +106,10 @@ def refined_mesh(mesh: Mesh, errors: np.ndarray, tol: float, max_intervals: int,
         while splits.sum() < target:
             predicted = finite / splits.astype(float) ** (mesh.degree + 1)
             splits[int(np.argmax(predicted))] += 1
+    if split is not None:
+        for i in np.flatnonzero(np.asarray(split, dtype=bool) & (splits == 1)):
+            if splits.sum() < max_intervals:
+                splits[i] = 2
     parts: list[float] = []
     for frac, n in zip(mesh.fractions, splits, strict=True):
         parts += [frac / n] * n
@@ -120,6 +128,45 @@ class RefinementPass:
     status: str
     build_s: float
     solve_s: float
+    corners: int = 0
+
+
+#: a path constraint or control bound counts as active within this much of its limit (scaled units)
+ACTIVE_TOL = 1e-6
+
+
+def corner_intervals(transcription: Transcription, result: NLPResult, params: np.ndarray,
+                     resolution: float) -> list[np.ndarray]:
+    """Per phase, the intervals longer than ``resolution`` (a fraction of the phase) that hold a
+    corner of the optimal control: a path constraint or a control bound active at some of their
+    collocation points and not at others, or active on one side of a break and not the other.
+
+    The collocation error does not see a corner (the integration is right where the control is not
+    quite optimal): a degree-(K-1) control polynomial cannot turn it, and a jump of the control must
+    sit on a break, so these are what mesh refinement leaves of the optimality gap.
+    """
+    g = np.asarray(transcription.constraint_function(result.w, transcription.nlp_parameters(params))).ravel()
+    blocks = {name: (a, b) for name, a, b in transcription.constraint_blocks}
+    out = []
+    for ph, mesh, sol in zip(transcription.ocp.phases, transcription.meshes, result.solution.phases, strict=True):
+        k, n = mesh.degree, mesh.intervals
+        active = []
+        if f"{ph.name}.path" in blocks:
+            a, b = blocks[f"{ph.name}.path"]
+            values = g[a:b].reshape((len(ph.path_ub), n * k), order="F")
+            active.append(values > np.asarray(ph.path_ub, float)[:, None] - ACTIVE_TOL)
+        lo, hi = np.asarray(ph.control_lb, float), np.asarray(ph.control_ub, float)
+        free = lo < hi
+        scale = np.asarray(ph.control_scale, float)[:, None]
+        active.append(((sol.u - lo[:, None]) / scale < ACTIVE_TOL)[free])
+        active.append(((hi[:, None] - sol.u) / scale < ACTIVE_TOL)[free])
+        act = np.vstack(active).reshape(-1, n, k)
+        flag = (act.any(axis=2) & ~act.all(axis=2)).any(axis=0)
+        across = (act[:, :-1, -1] != act[:, 1:, 0]).any(axis=0)
+        flag[:-1] |= across
+        flag[1:] |= across
+        out.append(flag & (mesh.fractions > resolution))
+    return out
 
 
 class TranscriptionCache:
@@ -163,9 +210,13 @@ class TranscriptionCache:
 def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, guess: object,
                   tol: float = 1e-6, max_passes: int = 6, max_intervals: int = 120,
                   ipopt_options: dict | None = None, transcription: Transcription | None = None,
-                  result: NLPResult | None = None, cache: TranscriptionCache | None = None
+                  result: NLPResult | None = None, cache: TranscriptionCache | None = None,
+                  corner_resolution: float = 0.0,
                   ) -> tuple[Transcription, NLPResult, list[RefinementPass], list[np.ndarray]]:
     """Solve, estimate the collocation error, refine and re-solve until the error is below ``tol``.
+
+    ``corner_resolution`` > 0: also split the intervals that hold a corner of the control
+    (:func:`corner_intervals`) until they are shorter than that fraction of their phase.
 
     ``transcription``: an NLP already built on ``meshes`` (reused); ``result``: its solution at
     ``params`` (then the first solve is skipped). ``cache``: reuse the NLPs of mesh shapes met before
@@ -190,12 +241,15 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
     for index in range(max_passes + 1):
         errs = [interval_errors(ocp, k, ph, params) for k, ph in enumerate(result.solution.phases)]
         worst = [float(e.max()) for e in errs]
+        corners = (corner_intervals(current, result, params, corner_resolution) if corner_resolution > 0
+                   and result.success else [np.zeros(m.intervals, dtype=bool) for m in current.meshes])
+        n_corners = int(sum(c.sum() for c in corners))
         passes.append(RefinementPass(index, [m.intervals for m in current.meshes], max(worst), worst,
-                                     result.iterations, result.status, build_s, result.solve_s))
-        if not result.success or max(worst) <= tol or index == max_passes:
+                                     result.iterations, result.status, build_s, result.solve_s, n_corners))
+        if not result.success or (max(worst) <= tol and n_corners == 0) or index == max_passes:
             break
-        new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals)
-                      for m, e, base in zip(current.meshes, errs, meshes, strict=True)]
+        new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals, c)
+                      for m, e, base, c in zip(current.meshes, errs, meshes, corners, strict=True)]
         if all(n.intervals == m.intervals for n, m in zip(new_meshes, current.meshes, strict=True)):
             break
         previous: Solution = result.solution
