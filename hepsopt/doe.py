@@ -265,10 +265,11 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
         if config.mode == "replay":
             metrics = replay_metrics(solver, parameter_vector(vehicle, problem))
         else:
-            cache = _STATE.solved.setdefault(cfg, [])
             start = None
-            if config.warm_start and cache:
-                start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1]
+            if config.warm_start:
+                cache = _STATE.solved.setdefault(cfg, [])
+                if cache:
+                    start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1]
             res = solver.solve(vehicle, problem, warm=False, start=start)
             if config.warm_start:
                 cache.append((z, res))

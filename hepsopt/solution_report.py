@@ -64,7 +64,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "collocation_error": res.collocation_error,
         "refinement": [{"pass": ps.index, "intervals": ps.intervals, "max_error": ps.max_error,
                         "iterations": ps.iterations, "status": ps.status, "build_s": ps.build_s,
-                        "solve_s": ps.solve_s} for ps in res.passes],
+                        "solve_s": ps.solve_s, "corner_intervals": ps.corners} for ps in res.passes],
         "timing": res.timing, "iterations": res.iterations, "ipopt_status": res.ipopt_status,
         "problem": {"name": problem.name, "source": problem.source, "phases": list(problem.phases),
                     "objective": problem.objective, "parameters": problem.parameters, "mesh": problem.mesh,

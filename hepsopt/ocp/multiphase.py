@@ -169,12 +169,11 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
 
 def _control_dependent_rows(phase: Phase) -> list[int]:
     """The rows of a phase's path constraints that depend on its controls."""
-    x = ca.SX.sym("x", phase.nx)
-    u = ca.SX.sym("u", phase.nu)
-    p = ca.SX.sym("p", phase.path.size1_in(2)) if phase.path is not None else None
     if phase.path is None:
         return []
-    g = phase.path(x, u, p)
+    x = ca.SX.sym("x", phase.nx)
+    u = ca.SX.sym("u", phase.nu)
+    g = phase.path(x, u, ca.SX.sym("p", phase.path.size1_in(2)))
     return [i for i in range(g.numel()) if ca.depends_on(g[i], u)]
 
 
