@@ -565,7 +565,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
                              "use another --out")
         store.set_meta({"config_key": cfg_key, "problem": spec.config.problem, "model": spec.config.model,
                         "vehicle": spec.config.vehicle, "fixed": dict(spec.config.fixed), "mode": spec.config.mode,
-                        "factors": factor_names, "design": spec.design, "samples": spec.samples, "seed": spec.seed,
+                        "warm_start": spec.config.warm_start, "factors": factor_names, "design": spec.design,
+                        "samples": spec.samples, "seed": spec.seed,
                         "ranges": {f.name: [f.low, f.high] for f in spec.factors}})
         points = spec.points()
         done = store.done_keys()

@@ -132,7 +132,9 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1
     lines = [f"# Sweep of {Path(str(meta.get('problem', ''))).stem}", "",
-             f"- mode: {meta.get('mode')}, model: {meta.get('model') or 'as the problem file'}, design: "
+             f"- mode: {meta.get('mode')}"
+             + (", warm-started from neighbouring points" if meta.get("warm_start") else "")
+             + f", model: {meta.get('model') or 'as the problem file'}, design: "
              f"{meta.get('design')}" + (f" ({meta.get('samples')} samples, seed {meta.get('seed')})"
                                         if meta.get("design") != "grid" else ""),
              "- factors: " + ", ".join(f"{n} {meta['ranges'][n][0]:g} to {meta['ranges'][n][1]:g}" for n in factors),

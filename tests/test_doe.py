@@ -27,6 +27,7 @@ from hepsopt.doe import (
     point_key,
     sample_design,
 )
+from hepsopt.doe_report import write_reports
 from hepsopt.egress import EgressSolver, parameter_vector
 from hepsopt.errors import InputError
 from hepsopt.mission import mission_phase
@@ -207,8 +208,9 @@ def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
 
 @pytest.mark.slow
 def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
-    """Every solve refines from the problem's initial mesh and the meshes depend only on the solutions,
-    so a warm-started sweep point and a cold single solve end on the same answer (measured: 4e-8)."""
+    """Every sweep point starts like a single solve (the envelope law on the problem's initial mesh) and
+    the meshes depend only on the solutions, so the sweep's answers are single solves' (measured 4.7e-8
+    on the 20 points of the "done when" command), whatever the order of the points."""
     vary = ["slipway_angle_deg=8,20", "friction=0.2,0.6"]
     folder, rep, boundary = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "o", progress=False,
                                     boundary=False)
@@ -224,6 +226,19 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
     with Store(folder / "doe.sqlite") as store:
         ver = [r["verification_error"] for r in store.rows() if r["status"] == "optimal"]
     assert ver and max(ver) < 1e-4
+    # a warm-started sweep is another configuration: refused in this folder, and its answers are within the
+    # spread of the NLP's local optima of the single solves (measured 1.1e-5 at 20 deg), not to 1e-6
+    with pytest.raises(InputError, match="another --out"):
+        run_doe("min_time_egress", vary, workers=1, out=folder, progress=False, boundary=False, warm_start=True)
+    warm, _, _ = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "w", progress=False, boundary=False,
+                         warm_start=True)
+    warm_rows = {json.dumps(json.loads(k)): (s, t) for k, s, t in _db_rows(warm)}
+    for key, (status, t) in rows.items():
+        assert warm_rows[key][0] == status
+        if status == "optimal":
+            assert warm_rows[key][1] == pytest.approx(t, rel=1e-4)
+    write_reports(warm)
+    assert "warm-started from neighbouring points" in (warm / "summary.md").read_text()
 
 
 def test_timeout_is_recorded_and_the_sweep_goes_on(tmp_path):
