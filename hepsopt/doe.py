@@ -265,13 +265,10 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
         if config.mode == "replay":
             metrics = replay_metrics(solver, parameter_vector(vehicle, problem))
         else:
-            start = None
-            if config.warm_start:
-                cache = _STATE.solved.setdefault(cfg, [])
-                if cache:
-                    start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1]
+            cache = _STATE.solved.setdefault(cfg, []) if config.warm_start else None
+            start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
             res = solver.solve(vehicle, problem, warm=False, start=start)
-            if config.warm_start:
+            if cache is not None:
                 cache.append((z, res))
                 del cache[:-WARM_CACHE]
             metrics = solve_metrics(res)

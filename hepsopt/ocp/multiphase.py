@@ -257,11 +257,12 @@ class Transcription:
             lo_u, hi_u = np.asarray(ph.control_lb, float), np.asarray(ph.control_ub, float)
             bounded = [i for i in range(ph.nu)
                        if (np.isfinite(lo_u[i]) or np.isfinite(hi_u[i])) and lo_u[i] < hi_u[i]]
+            # the points between: the interval's start and the midpoints of its collocation points
+            t_c = scheme.tau[1:]
+            between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
+            m_u = ca.DM(interpolation_matrix(t_c, between).T)
             if k >= 2 and bounded:
-                t_c = scheme.tau[1:]
-                between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
-                m_between = ca.DM(interpolation_matrix(t_c, between).T)
-                rows = [ca.vec(ca.mtimes(uv[bounded, i * k:i * k + k], m_between)) for i in range(mesh.intervals)]
+                rows = [ca.vec(ca.mtimes(uv[bounded, i * k:i * k + k], m_u)) for i in range(mesh.intervals)]
                 reps = between.size * mesh.intervals
                 add_g(f"{ph.name}.control_between", ca.vertcat(*rows), np.tile(lo_u[bounded] / usc[bounded], reps),
                       np.tile(hi_u[bounded] / usc[bounded], reps))
@@ -276,9 +277,6 @@ class Transcription:
                     # excursion breaks the torque and power limits unseen. Only the rows that depend on
                     # the controls: the state polynomial is smooth between the nodes (to the collocation
                     # error), so a state-only row (an axle load, the wheel speed) holds there too
-                    t_c = scheme.tau[1:]
-                    between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
-                    m_u = ca.DM(interpolation_matrix(t_c, between).T)
                     m_x = ca.DM(interpolation_matrix(scheme.tau, between).T)
                     xb = ca.horzcat(*[ca.mtimes(x[:, i * k:i * k + k + 1], m_x) for i in range(mesh.intervals)])
                     ub_ = ca.horzcat(*[ca.mtimes(u[:, i * k:i * k + k], m_u) for i in range(mesh.intervals)])
@@ -428,8 +426,7 @@ class Transcription:
                          lam_x=np.asarray(res["lam_x"]).ravel(), lam_g=np.asarray(res["lam_g"]).ravel(),
                          solve_s=elapsed, solution=self.unpack(w))
 
-    def constraint_violation(self, w: np.ndarray, params: np.ndarray) -> dict[str, float]:
-        """Largest violation (in scaled units) of each constraint block at ``w``."""
+    def constraint_values(self, w: np.ndarray, params: np.ndarray) -> dict[str, np.ndarray]:
+        """The constraint rows (scaled units) at ``w``, by block name (``phase.path``, ``boundary``, ...)."""
         g = np.asarray(self.constraint_function(w, self.nlp_parameters(params))).ravel()
-        viol = np.maximum(self.lbg - g, 0.0) + np.maximum(g - self.ubg, 0.0)
-        return {name: float(viol[a:b].max(initial=0.0)) for name, a, b in self.constraint_blocks}
+        return {name: g[a:b] for name, a, b in self.constraint_blocks}

@@ -145,15 +145,13 @@ def corner_intervals(transcription: Transcription, result: NLPResult, params: np
     quite optimal): a degree-(K-1) control polynomial cannot turn it, and a jump of the control must
     sit on a break, so these are what mesh refinement leaves of the optimality gap.
     """
-    g = np.asarray(transcription.constraint_function(result.w, transcription.nlp_parameters(params))).ravel()
-    blocks = {name: (a, b) for name, a, b in transcription.constraint_blocks}
+    g = transcription.constraint_values(result.w, params)
     out = []
     for ph, mesh, sol in zip(transcription.ocp.phases, transcription.meshes, result.solution.phases, strict=True):
         k, n = mesh.degree, mesh.intervals
         active = []
-        if f"{ph.name}.path" in blocks:
-            a, b = blocks[f"{ph.name}.path"]
-            values = g[a:b].reshape((len(ph.path_ub), n * k), order="F")
+        if f"{ph.name}.path" in g:
+            values = g[f"{ph.name}.path"].reshape((len(ph.path_ub), n * k), order="F")
             active.append(values > np.asarray(ph.path_ub, float)[:, None] - ACTIVE_TOL)
         lo, hi = np.asarray(ph.control_lb, float), np.asarray(ph.control_ub, float)
         free = lo < hi
@@ -182,18 +180,13 @@ class TranscriptionCache:
         self._items: dict[tuple, Transcription] = {}
         self.hits = self.misses = 0
 
-    @staticmethod
-    def key(meshes: list[Mesh]) -> tuple:
-        """The identity of an NLP: (intervals, degree) per phase."""
-        return Transcription.shape(meshes)
-
     def add(self, transcription: Transcription) -> None:
         """Keep an NLP built elsewhere (the initial mesh's)."""
-        self._items[self.key(transcription.meshes)] = transcription
+        self._items[Transcription.shape(transcription.meshes)] = transcription
 
     def get(self, meshes: list[Mesh]) -> tuple[Transcription, float]:
         """The NLP on ``meshes`` and the seconds spent building it (0 when its shape was cached)."""
-        k = self.key(meshes)
+        k = Transcription.shape(meshes)
         if k in self._items:
             self.hits += 1
             self._items[k] = self._items.pop(k)  # most recently used last
