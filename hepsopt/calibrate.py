@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import least_squares, minimize
 
 from . import paper
-from .physics.options import PAPER, ModelOptions
+from .physics.options import CONSISTENT, PAPER, ModelOptions
 from .vehicle import Vehicle, vehicle_to_toml
 
 
@@ -39,6 +39,15 @@ class CalibrationGroup:
     #: the agreed tolerances, (prefix, "max" | "mean", tolerance) of the relative errors: after the least
     #: squares, the worst tolerance use (the largest statistic / tolerance) is minimised
     criteria: tuple[tuple[str, str, float], ...] = ()
+    #: the model the group is fitted in (None: the one ``calibrate`` is given, the paper as implemented)
+    options: ModelOptions | None = None
+    #: the ``--group`` name that selects it (default: its own name)
+    family: str = ""
+
+    @property
+    def selector(self) -> str:
+        """The name ``calibrate --group`` knows the group by."""
+        return self.family or self.name
 
     def weight(self, quantity: str) -> float:
         """Weight of a target's residual: the first matching prefix, else 1."""
@@ -78,6 +87,13 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         + ("water.t_0_6.m860", "water.t_0_6.m665"),
         (("water.d_top.m860", "43 m in 11 s needs more than the 26.6 m possible at <= 8.7 km/h"),),
         (("water.v_top", 10.0),),
+    ),
+    CalibrationGroup(
+        # the consistent model's water resistance: the bluff drag that gives the paper's 8.7 km/h at full load
+        # on the motor's rated (continuous) power; the peak power then gives the top speed the replay reports
+        "water_bluff", ("bluff_drag_coefficient",), ((0.05, 3.0),),
+        lambda v, o: paper.replay_water(v.replace(peak_power_kw=v.rated_power_kw), o, masses=(860.0,)),
+        ("water.v_top.m860",), options=CONSISTENT, family="water",
     ),
 )
 
@@ -165,9 +181,9 @@ def calibrate(vehicle: Vehicle, options: ModelOptions = PAPER, groups: tuple[str
     """Fit the chosen groups (default all, in order) and return the calibrated vehicle and the fits."""
     fits = []
     for group in GROUPS:
-        if groups is not None and group.name not in groups:
+        if groups is not None and group.selector not in groups:
             continue
-        vehicle, fit = fit_group(group, vehicle, options, verbose=verbose)
+        vehicle, fit = fit_group(group, vehicle, group.options or options, verbose=verbose)
         fits.append(fit)
     return vehicle, fits
 

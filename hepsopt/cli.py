@@ -30,6 +30,7 @@ def _out_dir(args: argparse.Namespace, command: str, name: str) -> Path:
 def cmd_replay(args: argparse.Namespace) -> int:
     from .paper import SCENARIOS, comparison_rows, replay_paper
     from .physics.options import model_options
+    from .physics.validity import warn
     from .plots import PLOTTERS
     from .report import write_comparison, write_replay
     from .vehicle import load_vehicle
@@ -44,7 +45,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_replay(res, out)
     rows = comparison_rows(res.numbers)
-    summ = write_comparison(rows, out, args.model)
+    entries = res.validity()
+    summ = write_comparison(rows, out, args.model, entries)
+    warn(entries)
     for sc in scenarios:
         PLOTTERS[sc](res, out)
     print(f"replay {args.scenario} ({args.model} model): {len(rows)} numbers compared in {elapsed:.1f} s")
@@ -57,6 +60,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from .api import solve_problem
+    from .physics.validity import warn
     from .plots import plot_solution
     from .solution_report import format_summary, write_solution
 
@@ -70,6 +74,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}{corners}, "
               f"{ps.iterations} iterations ({ps.status}), build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
     print(format_summary(result, problem))
+    warn(result.validity)
     print(f"wrote {out}/solution.json, trajectory.csv and {len(paths) - 2} figures")
     return 0
 
@@ -102,6 +107,11 @@ def cmd_doe(args: argparse.Namespace) -> int:
         mu = f"{b['friction_min']:.3f}" if b["friction_min"] is not None else "none"
         print(f"least friction at {b['slipway_angle_deg']:g} deg{group}: {mu} ({b['status']})")
     paths = write_reports(out)
+    from .doe import Store
+    from .physics.validity import warn
+
+    with Store(out / "doe.sqlite") as store:
+        warn(e for r in store.rows() for e in r["validity"])
     print(f"wrote {out}/doe.sqlite, " + ", ".join(p.name for p in paths))
     return 0
 
@@ -121,7 +131,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     vehicle = load_vehicle(args.vehicle, _parse_sets(args.set))
     names = tuple(args.group) if args.group else None
     if names:
-        known = {g.name for g in GROUPS}
+        known = {g.selector for g in GROUPS}
         bad = [n for n in names if n not in known]
         if bad:
             raise InputError(f"--group {bad[0]}: allowed {', '.join(sorted(known))}")
@@ -135,7 +145,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         print(f"{fit.name}: rms rel. error {100 * fit.rms_rel_error:.2f} %, max {100 * fit.max_rel_error:.2f} %"
               f"{use} ({fit.evaluations} evaluations): {params}")
     for g in GROUPS:
-        if names is None or g.name in names:
+        if names is None or g.selector in names:
             for q, why in g.excluded:
                 print(f"not fitted: {q}: {why}")
     print(f"wrote {out} in {time.perf_counter() - t0:.0f} s")

@@ -223,6 +223,8 @@ class PointResult:
     message: str = ""
     metrics: dict[str, float | None] = field(default_factory=dict)
     worker: str = ""
+    #: where the point left an empirical model's range (:mod:`hepsopt.physics.validity`)
+    validity: list[dict[str, Any]] = field(default_factory=list)
 
 
 class _WorkerState:
@@ -254,6 +256,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
     key = point_key(point)
     worker = f"{os.uname().nodename}:{os.getpid()}"
     t0 = time.perf_counter()
+    entries: list[dict[str, Any]] = []
     try:
         problem = config.problem_at(point)
         vehicle = problem.vehicle(config.vehicle)
@@ -263,7 +266,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
             solver = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
             _STATE.solvers[cfg] = solver
         if config.mode == "replay":
-            metrics = replay_metrics(solver, parameter_vector(vehicle, problem))
+            metrics = replay_metrics(solver, parameter_vector(vehicle, problem), entries)
         else:
             cache = _STATE.solved.setdefault(cfg, []) if config.warm_start else None
             start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
@@ -272,6 +275,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
                 cache.append((z, res))
                 del cache[:-WARM_CACHE]
             metrics = solve_metrics(res)
+            entries = res.validity
         status, message = "optimal", ""
         if config.timeout_s is not None and time.perf_counter() - t0 > config.timeout_s:
             status, message = "timeout", f"took {time.perf_counter() - t0:.1f} s > --timeout-s {config.timeout_s:g}"
@@ -285,7 +289,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
     except Exception as exc:  # noqa: BLE001  (a sweep records an unexpected failure and goes on)
         status, message, metrics = "failed", f"{type(exc).__name__}: {exc}", {}
     metrics.setdefault("total_s", time.perf_counter() - t0)
-    return PointResult(key, dict(point), status, message, metrics, worker)
+    return PointResult(key, dict(point), status, message, metrics, worker, entries if status != "invalid" else [])
 
 
 def solve_metrics(res: Any) -> dict[str, float | None]:
@@ -301,12 +305,16 @@ def solve_metrics(res: Any) -> dict[str, float | None]:
             "total_s": res.timing.get("total_s")}
 
 
-def replay_metrics(solver: Any, p: np.ndarray) -> dict[str, float | None]:
-    """The recorded numbers of the full-envelope law (the paper's policy) simulated forward."""
+def replay_metrics(solver: Any, p: np.ndarray, validity: list[dict[str, Any]] | None = None
+                   ) -> dict[str, float | None]:
+    """The recorded numbers of the full-envelope law (the paper's policy) simulated forward; the run's
+    validity entries are appended to ``validity``."""
     t0 = time.perf_counter()
     run = solver.envelope(p)
     if run.stalled:
         raise InfeasibleError(f"infeasible: {run.diagnosis}")
+    if validity is not None:
+        validity.extend(run.validity())
     outputs = []
     for mp, traj in zip(solver.phases, run.trajectories, strict=True):
         x = np.vstack([traj.states[n] for n in mission.STATES])
@@ -335,6 +343,8 @@ class Store:
         cols = ", ".join(f"{m} REAL" for m in METRICS)
         self.db.execute(f"CREATE TABLE IF NOT EXISTS points (key TEXT PRIMARY KEY, seq INTEGER, inputs TEXT, "
                         f"status TEXT, message TEXT, {cols}, worker TEXT, finished_at REAL)")
+        if "validity" not in {r[1] for r in self.db.execute("PRAGMA table_info(points)")}:
+            self.db.execute("ALTER TABLE points ADD COLUMN validity TEXT")
         self.db.execute("CREATE TABLE IF NOT EXISTS boundary (key TEXT PRIMARY KEY, slipway_angle_deg REAL, "
                         "group_value REAL, friction_min REAL, status TEXT, evaluations INTEGER)")
         self.db.commit()
@@ -356,10 +366,11 @@ class Store:
     def add(self, result: PointResult, seq: int) -> None:
         """Record one point (and commit)."""
         values = [result.metrics.get(m) for m in METRICS]
-        self.db.execute(f"INSERT OR REPLACE INTO points VALUES (?, ?, ?, ?, ?, {', '.join('?' * len(METRICS))}, ?, ?)",
+        names = ("key", "seq", "inputs", "status", "message", *METRICS, "worker", "finished_at", "validity")
+        self.db.execute(f"INSERT OR REPLACE INTO points ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
                         [result.key, seq, json.dumps(result.inputs), result.status, result.message,
                          *[None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
-                           for v in values], result.worker, time.time()])
+                           for v in values], result.worker, time.time(), json.dumps(result.validity)])
         self.db.commit()
 
     def rows(self) -> list[dict[str, Any]]:
@@ -370,6 +381,7 @@ class Store:
         for row in cur:
             r = dict(zip(names, row, strict=True))
             r.update(json.loads(r.pop("inputs")))
+            r["validity"] = json.loads(r["validity"]) if r.get("validity") else []
             out.append(r)
         return out
 

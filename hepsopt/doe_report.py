@@ -32,15 +32,17 @@ def load(directory: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], l
 
 
 def write_csv(meta: dict[str, Any], rows: list[dict[str, Any]], out: Path) -> Path:
-    """``results.csv``: the factors, the status, the metrics (SI) and the message, one row a point."""
+    """``results.csv``: the factors, the status, the metrics (SI), the message and the model ranges left
+    (``validity``), one row a point."""
     path = out / "results.csv"
     factors = meta.get("factors", [])
     cols = [*factors, "status", *METRICS, "worker", "message"]
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(cols)
+        w.writerow([*cols, "validity"])
         for r in rows:
-            w.writerow(["" if r.get(c) is None else r.get(c) for c in cols])
+            outside = "; ".join(f"{e['model']} {e['quantity']} = {e['value']:.4g}" for e in r.get("validity") or [])
+            w.writerow([*("" if r.get(c) is None else r.get(c) for c in cols), outside])
     return path
 
 
@@ -125,6 +127,26 @@ def _fmt(v: Any, digits: int = 4) -> str:
     return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
 
 
+def _validity_lines(rows: list[dict[str, Any]], factors: list[str]) -> list[str]:
+    """Per model quantity that left its range: the points where it did and the worst of them."""
+    from .physics.validity import describe
+
+    seen: dict[tuple[str, str], list[tuple[dict[str, Any], dict[str, Any]]]] = {}
+    for r in rows:
+        for e in r.get("validity") or []:
+            seen.setdefault((e["model"], e["quantity"]), []).append((e, r))
+    if not seen:
+        return ["Every empirical model stayed inside its range of validity at every point."]
+    out = ["| model | quantity | range | points outside | worst value | at | where |", "|---|---|---|---:|---:|---|---|"]
+    for (model, quantity), hits in seen.items():
+        e, r = max(hits, key=lambda h: max(h[0]["range"][0] - h[0]["value"], h[0]["value"] - h[0]["range"][1]))
+        at = ", ".join(f"{n} = {_fmt(float(r[n]))}" for n in factors)
+        where = describe(e).rsplit("(", 1)[1].rstrip(")")
+        out.append(f"| {model} | {quantity} | {e['range'][0]:g} to {e['range'][1]:g} | {len(hits)} of {len(rows)} | "
+                   f"{e['value']:.4g} | {at} | {where} |")
+    return out
+
+
 def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[dict[str, Any]], out: Path) -> Path:
     """``summary.md``: the configuration, the counts by status, the boundary table and the extremes."""
     factors = meta.get("factors", [])
@@ -172,6 +194,8 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
             lines += ["", f"Worst verification error (replay of the optimal controls): {max(ver):.2e}."]
         times = [r["total_s"] for r in rows if r.get("total_s") is not None]
         lines += [f"Time per point: median {np.median(times):.3f} s, longest {max(times):.2f} s."]
+    lines += ["", "## Validity of the empirical models", ""]
+    lines += _validity_lines(rows, factors)
     bad = [r for r in rows if r["status"] not in ("optimal", "infeasible")]
     if bad:
         lines += ["", "## Points without a result", ""]

@@ -23,6 +23,7 @@ from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .ocp.refine import RefinementPass, TranscriptionCache, solve_refined
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
+from .physics import slipway, validity
 from .physics.options import ModelOptions
 from .physics.powertrain import wheel_force_from_torque
 from .problems import Problem
@@ -40,6 +41,10 @@ class EnvelopeRun:
     final_time_s: float
     stalled: bool
     diagnosis: str = ""
+
+    def validity(self) -> list[dict[str, Any]]:
+        """Where the run left an empirical model's range (worst per quantity over the phases)."""
+        return validity.merge(e for tr in self.trajectories for e in tr.validity())
 
 
 @dataclass
@@ -63,12 +68,33 @@ class SolveResult:
     diagnosis: str = ""
     collocation_error: float = float("nan")
     extras: dict[str, Any] = field(default_factory=dict)
+    #: where the solution left an empirical model's range of validity (:mod:`hepsopt.physics.validity`)
+    validity: list[dict[str, Any]] = field(default_factory=list)
 
 
 def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
     """The NLP parameter vector: vehicle fields then :data:`hepsopt.mission.PROBLEM_NAMES` (SI)."""
     si = problem.si()
     return np.array([*vehicle.to_vector(), *[si[n] for n in mission.PROBLEM_NAMES]])
+
+
+def _wedge_ratio(vehicle: Vehicle, angle_rad: float, options: ModelOptions) -> float:
+    d_toe = float(slipway.toe_draft(angle_rad, vehicle, options))
+    return float(slipway.waterline_length(d_toe, angle_rad, options)) / vehicle.hull_waterline_length_m
+
+
+def _check_wedge_fits(vehicle: Vehicle, problem: Problem, options: ModelOptions) -> None:
+    """The wedge model needs the immersed wedge at the toe to fit the hull: an InputError naming the least angle."""
+    angle = math.radians(problem.parameters["slipway_angle_deg"])
+    if _wedge_ratio(vehicle, angle, options) <= 1.0:
+        return
+    lo, hi = angle, math.radians(45.0)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _wedge_ratio(vehicle, mid, options) > 1.0 else (lo, mid)
+    raise InputError(f"slipway_angle_deg = {problem.parameters['slipway_angle_deg']:g} is too shallow for the slipway "
+                     f"wedge model: the immersed wedge at the toe would be longer than the hull "
+                     f"({vehicle.hull_waterline_length_m:g} m); allowed >= {math.degrees(hi):.2f} deg at this mass")
 
 
 class EgressSolver:
@@ -151,7 +177,7 @@ class EgressSolver:
         t_total = 0.0
         for mp, s_end in zip(self.phases, ends, strict=True):
             v_start = max(v0, 1e-6) if mp.name == "water" else max(v0, 0.02)
-            traj = simulate(mp.name, mission.phase_vehicle(mp.name, p), self.options,
+            traj = simulate(mp.simulator_phase, mission.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
                             rtol=1e-8, atol=1e-9)
@@ -200,6 +226,8 @@ class EgressSolver:
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
                   "iterations": 0}
         t_start = time.perf_counter()
+        if "transition" in problem.phases:
+            _check_wedge_fits(vehicle, problem, self.options)
         if "land" in problem.phases and "transition" in problem.phases:
             s_em = float(mission.emergence_distance(p, self.options))
             if problem.parameters["end_distance_m"] <= s_em + 0.05:
@@ -270,7 +298,9 @@ class EgressSolver:
                              verification=verification, passes=passes, timing=timing, iterations=iterations,
                              ipopt_status=res.status,
                              envelope_time_s=run.final_time_s if run is not None else float("nan"), parameters=p,
-                             nlp=res, collocation_error=col_err)
+                             nlp=res, collocation_error=col_err,
+                             validity=validity.merge(e for mp, out in zip(self.phases, outputs, strict=True)
+                                                     for e in validity.assess(mp.name, out, out["t"], out["s"])))
         result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
                               "base_transcription": self.transcription})
         self._last = result

@@ -25,6 +25,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from . import phases
 from .ocp.multiphase import Phase
 from .physics import propeller, slipway
 from .physics.options import ModelOptions
@@ -43,9 +44,6 @@ N_VEHICLE = len(NAMES)
 DEFAULT_EPS = 1e-3
 #: the smoothing of max(Q, 0) in the propeller speed (N*m)
 TORQUE_EPS = 1e-6
-#: the smoothing of the corners of the propeller's immersion fraction (a share, 0-1): the fade of the
-#: thrust as the propeller leaves the water is a model, not a kink the collocation must resolve
-IMMERSION_EPS = 0.05
 
 _TORQUE, _POWER, _SPEED, _FORCE = 100.0, 1.0e4, 1.0e3, 1.0e3
 _RC = NAMES.index("rolling_coefficient")
@@ -90,6 +88,31 @@ def emergence_distance(p: Any, options: ModelOptions) -> Any:
     return toe_draft(p, options) / ca.sin(angle)
 
 
+def simulator_phase(phase: str, options: ModelOptions) -> str:
+    """The simulator's phase that gives an egress phase its forces.
+
+    With ``toe_contact = first_contact`` the water approach is the slipway model before its toe: the level
+    floating hull until the front wheels touch the ramp at s = -s_p, then the pitch-up (front wheels on the
+    ramp, the rear afloat), so the water phase ends where the rear wheels touch, at the toe, with the same
+    hull the transition starts with.
+    """
+    return "transition" if phase == "water" and options.toe_contact == "first_contact" else phase
+
+
+def immersion(phase: str, s: Any, veh: Any, angle: Any, options: ModelOptions, eps: float = DEFAULT_EPS) -> Any:
+    """Share of the propeller's open-water thrust in a phase at distance ``s`` (m), per ``propeller_immersion``."""
+    if options.propeller_immersion == "stern_draft":
+        if simulator_phase(phase, options) == "water":
+            return phases.water_immersion(veh, options)
+        return propeller.immersion_fraction(slipway.stern_depth(s, angle, slipway.toe(angle, veh, options), options),
+                                            veh)
+    if phase == "water":
+        return 1.0
+    if phase == "transition":
+        return propeller.immersion_fraction(slipway.draft(s, slipway.toe_draft(angle, veh, options), angle, eps), veh)
+    return 0.0
+
+
 def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelOptions,
                eps: float = DEFAULT_EPS) -> dict[str, Any]:
     """Wheel force, net thrust, shaft power and the motor quantities of the controls (SI)."""
@@ -100,19 +123,13 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
     f_wheel = wheel_force_from_torque(t_wheel, veh.wheel_gear_ratio, veh.wheel_radius_m, eta)
     n = propeller.speed_from_torque(eta * veh.propeller_gear_ratio * t_prop, v, veh, TORQUE_EPS)
     omega_p = 2.0 * math.pi * veh.propeller_gear_ratio * n
-    if phase == "water":
-        immersion = 1.0
-    elif phase == "transition":
-        d = slipway.draft(s, slipway.toe_draft(angle, veh, options), angle, eps)
-        immersion = propeller.immersion_fraction(d, veh, IMMERSION_EPS)
-    else:
-        immersion = 0.0
-    thrust = immersion * propeller.open_water_thrust(n, v, veh)
+    share = immersion(phase, s, veh, angle, options, eps)
+    thrust = share * propeller.open_water_thrust(n, v, veh)
     if phase == "water":
         f_wheel = 0.0 * v
     power = t_wheel * omega_w + t_prop * omega_p
     return {"F_wheel": f_wheel, "thrust": thrust, "P_shaft": power, "omega_wheel": omega_w, "omega_prop": omega_p,
-            "n_prop": n, "immersion": immersion, "T_motor": t_wheel + t_prop}
+            "n_prop": n, "immersion": share + 0.0 * v, "T_motor": t_wheel + t_prop}
 
 
 @dataclass
@@ -133,6 +150,8 @@ class MissionPhase:
     output_names: tuple[str, ...]
     eps: float
     envelope_law: ca.Function
+    #: the simulator's phase that gives this phase its forces (:func:`simulator_phase`)
+    simulator_phase: str = ""
 
 
 def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any) -> Any:  # noqa: N803
@@ -170,14 +189,14 @@ def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: fl
     def push(u: Any) -> Any:
         pr = propulsion(phase, x, u, veh, angle, options, eps)
         return pr["F_wheel"] + pr["thrust"]
-    immersion = propulsion(phase, x, wheels_first, veh, angle, options, eps)["immersion"]
+    share = propulsion(phase, x, wheels_first, veh, angle, options, eps)["immersion"]
     best = ca.if_else(push(prop_first) > push(wheels_first), prop_first, wheels_first)
-    return ca.if_else(immersion > 1e-9, best, ca.vertcat(t_cap, 0.0))
+    return ca.if_else(share > 1e-9, best, ca.vertcat(t_cap, 0.0))
 
 
 def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, eps: float) -> dict[str, Any]:
     """The simulator's forces at (x, u_sim): the one place the phase physics is evaluated."""
-    rhs, _, _, _, names = phase_functions(phase, options, eps)
+    rhs, _, _, _, names = phase_functions(simulator_phase(phase, options), options, eps)
     x4 = ca.vertcat(x[0], x[1], x[2], 0.0)
     xdot, outs = rhs(x4, u_sim, simulator_parameters(phase, p))
     out = {n: outs[i] for i, n in enumerate(names)}
@@ -199,7 +218,8 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -
     t_max, p_max, w_max = veh.max_torque_nm, veh.peak_power_W, veh.max_speed_rad_s
     g: list[tuple[str, Any, float]] = [("torque", (prop["T_motor"] - t_max) / _TORQUE, -np.inf),
                                        ("power", (prop["P_shaft"] - p_max) / _POWER, -np.inf)]
-    if phase != "land":
+    prop_on_land = options.propeller_immersion == "stern_draft"
+    if phase != "land" or prop_on_land:
         g.append(("prop_speed", (prop["omega_prop"] - w_max) / _SPEED, -np.inf))
     if phase != "water":
         g.append(("wheel_speed", (prop["omega_wheel"] - w_max) / _SPEED, -np.inf))
@@ -222,7 +242,7 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -
     policy = ca.Function(f"{phase}_policy", [x, p], [_envelope_torques(phase, x, p, options, eps)])
     to_sim = ca.Function(f"{phase}_to_simulator", [x, u, p], [u_sim])
     inf = np.inf
-    u_ub = np.array([0.0 if phase == "water" else inf, 0.0 if phase == "land" else inf])
+    u_ub = np.array([0.0 if phase == "water" else inf, 0.0 if phase == "land" and not prop_on_land else inf])
     ocp_phase = Phase(
         name=phase, state_names=STATES, control_names=CONTROLS, dynamics=dynamics,
         state_lb=np.array([-inf, 0.0, 0.0]), state_ub=np.array([inf, inf, inf]),
@@ -231,7 +251,8 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
     envelope_law = ca.Function(f"{phase}_envelope_law", [x, p], [to_sim(x, policy(x, p), p)])
-    return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law)
+    return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law,
+                        simulator_phase(phase, options))
 
 
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:

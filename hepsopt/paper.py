@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
 
 from . import phases
+from .physics import validity
 from .physics.options import ModelOptions
 from .simulate import Trajectory, parameter_vector, phase_functions, simulate
 from .vehicle import Vehicle
@@ -90,6 +92,15 @@ class ReplayResult:
     numbers: dict[str, float] = field(default_factory=dict)
     trajectories: dict[str, Trajectory] = field(default_factory=dict)
     curves: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+    def validity(self) -> list[dict[str, Any]]:
+        """One entry per empirical-model quantity that left its range in any trajectory (the worst)."""
+        entries = []
+        for case, tr in self.trajectories.items():
+            for e in tr.validity():
+                e["where"]["case"] = case
+                entries.append(e)
+        return validity.merge(entries)
 
 
 def acceleration(phase: str, vehicle: Vehicle, options: ModelOptions, v: float, angle_rad: float = 0.0,

@@ -14,16 +14,20 @@ from typing import Any
 
 import casadi as ca
 
-from .physics import land, propeller, slipway, water
+from .physics import land, propeller, slipway, validity, water
 from .physics.options import ModelOptions
 from .physics.powertrain import envelope_wheel_force
-from .physics.smooth import smax, smin
+from .physics.smooth import select, smax, smin
 
 PHASES = ("land", "water", "transition")
 
 
-def land_forces(v: Any, wheel_force: Any, vehicle: Any, grade_rad: Any, options: ModelOptions) -> dict[str, Any]:
-    """Eqs (1)-(5): rolling, aerodynamic, grade and inertial resistance; axle loads; traction limit."""
+def land_forces(v: Any, wheel_force: Any, vehicle: Any, grade_rad: Any, options: ModelOptions,
+                thrust: Any = 0.0) -> dict[str, Any]:
+    """Eqs (1)-(5): rolling, aerodynamic, grade and inertial resistance; axle loads; traction limit.
+
+    ``thrust`` (N): the propeller's push while it still dips at the foot of a ramp (0 on the road).
+    """
     weight = vehicle.weight_N
     f_f = land.rolling_resistance(weight, vehicle.rolling_coefficient, grade_rad)
     f_w = land.aerodynamic_drag(v, vehicle.air_density_kg_m3, vehicle.drag_area_m2)
@@ -31,9 +35,9 @@ def land_forces(v: Any, wheel_force: Any, vehicle: Any, grade_rad: Any, options:
     n_f, n_r = land.axle_loads(weight, grade_rad, vehicle.front_axle_fraction, vehicle.cg_height_m,
                                vehicle.wheelbase_m)
     m_eff = vehicle.rotating_mass_factor * vehicle.mass_kg
-    accel = (wheel_force - f_f - f_w - f_i) / m_eff
-    return {"F_wheel": wheel_force, "F_f": f_f, "F_w": f_w, "F_i": f_i, "N_front": n_f, "N_rear": n_r,
-            "F_traction_max": land.traction_limit(n_r, vehicle.friction), "accel": accel,
+    accel = (wheel_force + thrust - f_f - f_w - f_i) / m_eff
+    return {"F_wheel": wheel_force, "thrust": thrust, "F_f": f_f, "F_w": f_w, "F_i": f_i, "N_front": n_f,
+            "N_rear": n_r, "F_traction_max": land.traction_limit(n_r, vehicle.friction), "accel": accel,
             "P_wheel": wheel_force * v, "P_dissipated": (f_f + f_w) * v}
 
 
@@ -48,23 +52,43 @@ def land_envelope(v: Any, vehicle: Any, grade_rad: Any, options: ModelOptions, e
     return force
 
 
+def _propeller_validity(v: Any, thrust: Any, immersion: Any, vehicle: Any, options: ModelOptions) -> dict[str, Any]:
+    """The open-water propeller's J / J_T0 at the operating point of a net ``thrust`` (N) at speed ``v``."""
+    if options.propeller_thrust != "open_water":
+        return {}
+    D = vehicle.propeller_diameter_m
+    b = propeller.advance_speed(v, vehicle.wake_fraction) / (D * vehicle.kt_zero_j)
+    gross = smax(thrust, 0.0) / ((1.0 - vehicle.thrust_deduction) * smax(immersion, 1e-3)
+                                 * vehicle.water_density_kg_m3 * D**4 * vehicle.kt0)
+    n = 0.5 * (b + ca.sqrt(b**2 + 4.0 * gross))
+    return validity.outputs(propeller.PROPELLER_RANGES, {"J/J_T0": propeller.advance_ratio_share(n, v, vehicle)})
+
+
+def water_immersion(vehicle: Any, options: ModelOptions) -> Any:
+    """Share of the open-water thrust afloat: 1 (paper) or the immersed share of the disc at the level draft."""
+    if options.propeller_immersion == "afloat_full":
+        return 1.0
+    return propeller.immersion_fraction(water.level_hull(vehicle, options).draft_m, vehicle)
+
+
 def water_forces(v: Any, thrust: Any, vehicle: Any, options: ModelOptions) -> dict[str, Any]:
-    """Eqs (8)-(11), (18): Holtrop-Mennen resistance of the level floating hull against the thrust."""
-    hull = water.hull_afloat(vehicle, vehicle.hull_design_mass_kg if options.water_draft == "fixed" else None)
-    transom = "paper" if options.transom == "paper" else "holtrop"
-    r = water.holtrop_mennen(hull, v, vehicle.water_density_kg_m3, vehicle.kinematic_viscosity_m2_s,
-                             vehicle.gravity_m_s2, transom=transom)
+    """Eqs (8)-(11), (18): the resistance of the level floating hull (``water_resistance``) against the thrust."""
+    hull = water.level_hull(vehicle, options)
+    r = water.hull_resistance(hull, v, vehicle, options)
     accel = (thrust - r["R_T"]) / (vehicle.rotating_mass_factor * vehicle.mass_kg)
-    out = {"thrust": thrust, "accel": accel, "draft": hull.draft_m, "P_thrust": thrust * v,
-           "P_dissipated": r["R_T"] * v}
-    out.update({k: r[k] for k in ("R_F", "R_W", "R_TR", "R_A", "R_T", "S")})
+    out = {"thrust": thrust, "accel": accel, "draft": hull.draft_m, "stern_depth": hull.draft_m,
+           "buoyancy": vehicle.water_density_kg_m3 * vehicle.gravity_m_s2 * hull.volume_m3,
+           "P_thrust": thrust * v, "P_dissipated": r["R_T"] * v}
+    out.update(r)
+    out.update(_propeller_validity(v, thrust, water_immersion(vehicle, options), vehicle, options))
     return out
 
 
 def water_envelope(v: Any, vehicle: Any, options: ModelOptions, eps: float = 0.0) -> dict[str, Any]:
     """Full-envelope propeller thrust (N) and shaft power (W) in water, per the thrust option."""
     if options.propeller_thrust == "open_water":
-        return propeller.open_water_envelope(v, vehicle, vehicle.peak_power_W, eps)
+        env = propeller.open_water_envelope(v, vehicle, vehicle.peak_power_W, eps)
+        return {**env, "thrust": env["thrust"] * water_immersion(vehicle, options)}
     factor = (propeller.printed_ratio_factor(vehicle) if options.propeller_thrust == "printed"
               else vehicle.paper_water_thrust_factor)
     return propeller.ratio_thrust(v, vehicle, vehicle.rated_power_W, factor, eps)
@@ -75,13 +99,16 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
     """Eqs (22)-(26) on a slipway of angle theta at distance ``s`` from the toe.
 
     Mechanical resistance F_c = F_f + F_i + k m a (rolling, buoyancy-corrected grade, inertia), the
-    hydrodynamic resistance R, the axle loads and the traction limit, the acceleration (eq 26: with
+    hydrodynamic resistance R, the axle loads (per ``buoyancy_centre``; none on the rear axle while it floats
+    during the pitch-up of ``first_contact``) and the traction limit, the acceleration (eq 26: with
     ``inertia="literal"`` the 1.05 m a inside F_res makes the effective mass (1 + 1.05) m) and the
     required power P_req = (F_c + R) v.
     """
-    d_max = slipway.toe_draft(slipway_angle_rad, vehicle, options)
-    d = slipway.draft(s, d_max, slipway_angle_rad, eps)
-    hydro = slipway.transition_hydrodynamics(v, d, slipway_angle_rad, vehicle, options)
+    at_toe = slipway.toe(slipway_angle_rad, vehicle, options)
+    d_max = at_toe.draft_m
+    depth = slipway.stern_depth(s, slipway_angle_rad, at_toe, options)
+    d = smax(depth, 0.0, eps)
+    hydro = slipway.transition_hydrodynamics(s, v, d, slipway_angle_rad, vehicle, options, at_toe)
     weight = vehicle.weight_N
     buoy = hydro["buoyancy"]
     eq23 = math.radians(20.0) if options.eq23_angle == "printed" else slipway_angle_rad
@@ -96,8 +123,11 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
         f_f = land.rolling_resistance(on_wheels, vehicle.slipway_rolling_coefficient, slipway_angle_rad)
     grade_angle = eq23 if options.transition_rolling != "consistent" else slipway_angle_rad
     f_i = land.grade_resistance(weight - buoy, grade_angle)
-    n_f, n_r = land.axle_loads(on_wheels, slipway_angle_rad, vehicle.front_axle_fraction, vehicle.cg_height_m,
-                               vehicle.wheelbase_m)
+    n_f, n_r = slipway.axle_loads(weight, buoy, d, slipway_angle_rad, vehicle, options, eps)
+    if options.toe_contact == "first_contact":
+        # the pitch-up: the front wheels on the ramp carry what the buoyancy does not; the rear floats
+        n_f = select(s >= 0.0, n_f, on_wheels * ca.cos(slipway_angle_rad))
+        n_r = select(s >= 0.0, n_r, 0.0 * n_r)
     m = vehicle.mass_kg
     if options.inertia == "literal":
         k = vehicle.paper_inertia_factor
@@ -107,12 +137,17 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
         m_eff = k * m
     accel = (wheel_force + thrust - f_f - f_i - hydro["R"]) / m_eff
     f_c = f_f + f_i + k * m * accel
-    out = {"draft": d, "d_max": d_max, "F_wheel": wheel_force, "thrust": thrust, "F_f": f_f, "F_i": f_i,
-           "F_c": f_c, "N_front": n_f, "N_rear": n_r, "F_traction_max": land.traction_limit(n_r, vehicle.friction),
-           "accel": accel, "P_req": (f_c + hydro["R"]) * v, "P_wheel": wheel_force * v,
-           "P_dissipated": (f_f + hydro["R_F"] + hydro["R_W"] + hydro["R_TR"] + hydro["R_A"]) * v,
-           "P_grade": f_i * v}
+    r_parts = sum(val for key, val in hydro.items() if key.startswith("R_") and key != "R_T")
+    out = {"draft": d, "d_max": d_max, "stern_depth": depth, "F_wheel": wheel_force, "thrust": thrust, "F_f": f_f,
+           "F_i": f_i, "F_c": f_c, "N_front": n_f, "N_rear": n_r,
+           # a wheel that carries no load transmits nothing (N_r is zero at the touchdown toe, to round-off)
+           "F_traction_max": land.traction_limit(smax(n_r, 0.0, eps), vehicle.friction), "accel": accel,
+           "P_req": (f_c + hydro["R"]) * v, "P_wheel": wheel_force * v,
+           "P_dissipated": (f_f + r_parts) * v, "P_grade": f_i * v}
     out.update(hydro)
+    out.update(slipway.validity_quantities(s, slipway_angle_rad, vehicle, options, d_max))
+    if options.propeller_immersion == "stern_draft":
+        out.update(_propeller_validity(v, thrust, propeller.immersion_fraction(depth, vehicle), vehicle, options))
     return out
 
 

@@ -30,8 +30,24 @@ def _fmt(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{x:.4g}"
 
 
-def write_comparison(rows: list[tuple[str, str, float, float, float]], out: Path, model: str) -> dict:
-    """``comparison.csv`` (quantity,unit,paper,hepsopt,rel_error) and ``comparison.md``; returns the summary."""
+def validity_lines(entries: list[dict]) -> list[str]:
+    """A Markdown table of validity entries (or the sentence that there are none)."""
+    from .physics.validity import describe
+
+    if not entries:
+        return ["Every empirical model stayed inside its range of validity."]
+    lines = ["| model | quantity | worst value | range | where | range's source |", "|---|---|---|---|---|---|"]
+    for e in entries:
+        where = describe(e).rsplit("(", 1)[1].rstrip(")")
+        lines.append(f"| {e['model']} | {e['quantity']} | {e['value']:.4g} | {e['range'][0]:g} to {e['range'][1]:g} | "
+                     f"{where} | {e['source']} |")
+    return lines
+
+
+def write_comparison(rows: list[tuple[str, str, float, float, float]], out: Path, model: str,
+                     validity: list[dict] | None = None) -> dict:
+    """``comparison.csv`` (quantity,unit,paper,hepsopt,rel_error) and ``comparison.md`` (with the ``validity``
+    entries of the runs); returns the summary."""
     with (out / "comparison.csv").open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["quantity", "unit", "paper", "hepsopt", "rel_error"])
@@ -43,6 +59,7 @@ def write_comparison(rows: list[tuple[str, str, float, float, float]], out: Path
              "| source | numbers | mean abs rel. error | max abs rel. error |", "|---|---|---|---|"]
     for k, (mean, mx, n) in summ.items():
         lines.append(f"| {k} | {n} | {100 * mean:.2f} % | {100 * mx:.2f} % |")
+    lines += ["", "## Validity of the empirical models", "", *validity_lines(validity or [])]
     lines += ["", "## Every number", "", "| quantity | unit | paper | hepsopt | rel. error | what |",
               "|---|---|---|---|---|---|"]
     for q, unit, p, h, rel in rows:

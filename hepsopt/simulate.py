@@ -20,6 +20,7 @@ from scipy.integrate import solve_ivp
 
 from . import phases
 from .errors import InputError
+from .physics import validity
 from .physics.options import ModelOptions
 from .physics.smooth import smax
 from .vehicle import NAMES, Vehicle
@@ -53,6 +54,10 @@ class Trajectory:
         """First time (s) the speed reaches ``speed`` (m/s), NaN if never."""
         return _first_crossing(self.t, self.v, speed)
 
+    def validity(self) -> list[dict[str, Any]]:
+        """Where this run left an empirical model's range (see :func:`hepsopt.physics.validity.assess`)."""
+        return validity.assess(self.phase, self.outputs, self.t, self.s)
+
     def value_at(self, name: str, t: float) -> float:
         """Any state or output interpolated at time ``t`` (s)."""
         series = self.states.get(name, self.outputs.get(name))
@@ -72,7 +77,7 @@ def _first_crossing(t: np.ndarray, y: np.ndarray, level: float) -> float:
 def _forces(phase: str, s: Any, v: Any, u: Any, veh: Any, angle: Any, options: ModelOptions,
             eps: float = 0.0) -> dict[str, Any]:
     if phase == "land":
-        return phases.land_forces(v, u[0], veh, angle, options)
+        return phases.land_forces(v, u[0], veh, angle, options, thrust=u[1])
     if phase == "water":
         return phases.water_forces(v, u[1], veh, options)
     if phase == "transition":

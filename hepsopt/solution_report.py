@@ -61,6 +61,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": _num(res.envelope_time_s),
         "phases": phases,
         "verification": {k: _num(v) for k, v in res.verification.items()},
+        "validity": res.validity,
         "collocation_error": res.collocation_error,
         "refinement": [{"pass": ps.index, "intervals": ps.intervals, "max_error": ps.max_error,
                         "iterations": ps.iterations, "status": ps.status, "build_s": ps.build_s,
@@ -122,5 +123,7 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         f"timing           build {res.timing['build_s']:.2f} s, solve {res.timing['solve_s']:.2f} s, "
         f"verify {res.timing['verify_s']:.2f} s",
         f"iterations       {res.iterations}",
+        f"validity         {len(res.validity)} model range(s) left" + (
+            ": " + "; ".join(f"{e['model']} {e['quantity']}" for e in res.validity) if res.validity else ""),
     ]
     return "\n".join(lines)

@@ -30,8 +30,9 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                         "R_W = 267 d^2/sin(theta) acts at zero speed; Holtrop-Mennen speed factor instead"),
     "inertia": (("literal", "once"),
                 "eq (26) with 1.05 m a inside F_res (effective mass 2.05 m) or counted once (1.05 m)"),
-    "toe_draft": (("fitted", "archimedes"),
-                  "draft at the slipway toe: the paper's (fitted law, 0.685 m at 860 kg, 20 deg) or Archimedes"),
+    "toe_draft": (("fitted", "archimedes", "touchdown"),
+                  "stern draft at the slipway toe: the paper's (fitted law, 0.685 m at 860 kg, 20 deg), Archimedes "
+                  "(buoyancy = weight), or touchdown (the rear axle's load just zero by the moment balance)"),
     "water_draft": (("fixed", "archimedes"),
                     "water phase hull at its design draft for every load (the paper: 8.7 km/h at all "
                     "loads) or at the Archimedes draft of the actual mass"),
@@ -43,7 +44,27 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
     "gradeability_traction": (("power_hyperbola", "envelope"),
                               "gradeability (Fig 11) from P/v with no torque cap, or the motor envelope"),
     "traction_limit": (("off", "on"), "tyre adhesion limit mu*N_driven on the wheel force (paper: off)"),
+    "water_resistance": (("holtrop_mennen", "holtrop_bluff", "table"),
+                         "hull resistance: Holtrop-Mennen as published; its viscous part plus the bluff drag "
+                         "1/2 rho C_D A_x V^2 of a wheeled hull (no wave regression); or a towing-tank "
+                         "table R(V) (resistance_table = CSV path)"),
+    "holtrop_version": (("1982", "1984"), "Holtrop-Mennen form factor and wave exponent: the 1982 paper "
+                        "(its worked example) or the 1984 re-analysis"),
+    "wedge_volume": (("paper", "prism"), "immersed wedge volume C_B B L_wl d with the level hull's C_B (paper) "
+                     "or the triangular prism 1/2 B L_wl d"),
+    "buoyancy_centre": (("cg", "centroid"), "slipway axle loads with the buoyancy through the CG (paper) or at "
+                        "the wedge's centroid, L_wl/3 forward of the stern (moments about the rear contact)"),
+    "propeller_immersion": (("afloat_full", "stern_draft"),
+                            "propeller fully immersed at any floating draft and faded on the slipway (paper "
+                            "transition) or one rule everywhere: the immersed share of the disc at the stern draft"),
+    "toe_contact": (("none", "first_contact"),
+                    "the slipway starts on the wedge (paper) or with the first contact: front wheels on the ramp, "
+                    "the hull trimming from level to theta, one resistance model for the floating and the "
+                    "grounded hull (continuous at the toe)"),
 }
+#: options that take a free value rather than one of a list: name -> description
+FREE: dict[str, str] = {"resistance_table": "CSV of speed_m_s (or speed_kmh) and resistance_N at the design "
+                        "displacement, for water_resistance = table"}
 
 
 @dataclass(frozen=True)
@@ -58,25 +79,42 @@ class ModelOptions:
     transom: str = "holtrop"
     wave_resistance: str = "speed_dependent"
     inertia: str = "once"
-    toe_draft: str = "archimedes"
+    toe_draft: str = "touchdown"
     water_draft: str = "archimedes"
     propeller_thrust: str = "open_water"
     transition_traction: str = "envelope"
     gradeability_traction: str = "envelope"
     traction_limit: str = "on"
+    water_resistance: str = "holtrop_bluff"
+    holtrop_version: str = "1984"
+    wedge_volume: str = "prism"
+    buoyancy_centre: str = "centroid"
+    propeller_immersion: str = "stern_draft"
+    toe_contact: str = "first_contact"
+    resistance_table: str = ""
 
     def __post_init__(self) -> None:
         for name, (allowed, _) in CHOICES.items():
             value = getattr(self, name)
             if value not in allowed:
                 raise InputError(f"model option {name} = {value!r}: allowed {', '.join(allowed)}")
+        if self.water_resistance == "table":
+            if not self.resistance_table:
+                raise InputError("model option water_resistance = table needs resistance_table = a CSV path")
+            from .water import load_resistance_table
+
+            load_resistance_table(self.resistance_table)
+        if self.buoyancy_centre == "centroid" and self.toe_draft != "touchdown":
+            raise InputError(f"model option buoyancy_centre = centroid needs toe_draft = touchdown (got "
+                             f"{self.toe_draft}): with the buoyancy behind the CG the rear axle would carry a "
+                             "negative load at an Archimedes toe")
 
     def replace(self, **changes: str) -> ModelOptions:
         """A copy with some options changed (validated)."""
-        unknown = set(changes) - set(CHOICES)
+        unknown = set(changes) - set(CHOICES) - set(FREE)
         if unknown:
             raise InputError(f"unknown model option(s) {', '.join(sorted(unknown))} "
-                             f"(known: {', '.join(CHOICES)})")
+                             f"(known: {', '.join([*CHOICES, *FREE])})")
         return dataclasses.replace(self, **changes)
 
 
@@ -86,6 +124,8 @@ PAPER = ModelOptions(
     waterline_length="printed", wetted_surface_beam="consistent", transom="paper", wave_resistance="frozen",
     inertia="literal", toe_draft="fitted", water_draft="fixed", propeller_thrust="implemented",
     transition_traction="power_hyperbola", gradeability_traction="power_hyperbola", traction_limit="off",
+    water_resistance="holtrop_mennen", holtrop_version="1984", wedge_volume="paper", buoyancy_centre="cg",
+    propeller_immersion="afloat_full", toe_contact="none",
 )
 PRINTED = PAPER.replace(transition_rolling="printed", eq23_angle="printed", wetted_surface_beam="printed",
                         propeller_thrust="printed")

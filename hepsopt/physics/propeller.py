@@ -14,6 +14,18 @@ from typing import Any
 import casadi as ca
 
 from .smooth import smax, smin
+from .validity import Range
+
+#: The linear open-water curves stand for a B4-55-like propeller between bollard pull (J = 0) and zero thrust
+#: (J = J_T0); beyond J_T0 the propeller brakes and the straight lines mean nothing.
+PROPELLER_RANGES: tuple[Range, ...] = (
+    Range("open_water_propeller", "J/J_T0", 0.0, 1.0, "linearised B4-55 K_T(J), K_Q(J): from bollard pull to "
+          "zero thrust"),
+)
+#: Width (a share of the diameter) over which the thrust fades in and out as the disc leaves the water: a
+#: partly immersed propeller ventilates gradually, so the fade is a smooth S-curve, not a kink, in the
+#: simulator and the optimiser alike.
+IMMERSION_SMOOTHING = 0.05
 
 
 def advance_speed(speed: Any, wake_fraction: Any) -> Any:
@@ -81,15 +93,23 @@ def open_water_envelope(speed: Any, vehicle: Any, power_W: Any, eps: float = 0.0
             "shaft_power": torque * omega}
 
 
-def immersion_fraction(stern_draft_m: Any, vehicle: Any, eps: float = 0.0) -> Any:
-    """Share of the open-water thrust left as the hull leaves the water on a slipway (0 to 1).
+def immersion_fraction(stern_draft_m: Any, vehicle: Any, eps: float = IMMERSION_SMOOTHING) -> Any:
+    """Share of the open-water thrust at a stern draft (m): the immersed share of the disc (0 to 1).
 
-    Linear in the stern draft d: 0 at d <= ``propeller_depth_m`` (the propeller is out of the water),
-    1 once d exceeds it by a propeller diameter; ``eps`` smooths both corners. The torque the
-    propeller absorbs is taken as in open water (a ventilating propeller wastes it: conservative).
+    Linear in the stern draft d: 0 at d <= ``propeller_depth_m`` (the lower blade tip's height above the
+    keel: the propeller is out of the water), 1 once d exceeds it by a propeller diameter; ``eps`` (a share)
+    smooths both corners. The torque the propeller absorbs is taken as in open water (a ventilating
+    propeller wastes it: conservative). With ``propeller_immersion = stern_draft`` this one rule holds afloat
+    (the level draft), on the slipway and up the ramp (a negative stern depth once the hull is out).
     """
     share = (stern_draft_m - vehicle.propeller_depth_m) / vehicle.propeller_diameter_m
     return smin(smax(share, 0.0, eps), 1.0, eps)
+
+
+def advance_ratio_share(n: Any, speed: Any, vehicle: Any) -> Any:
+    """J / J_T0: the advance ratio v_a / (n D) over the one of zero thrust (validity: 0 to 1)."""
+    va = advance_speed(speed, vehicle.wake_fraction)
+    return va / (smax(n, 1e-6) * vehicle.propeller_diameter_m * vehicle.kt_zero_j)
 
 
 def ratio_thrust(speed: Any, vehicle: Any, power_W: Any, factor: Any, eps: float = 0.0) -> dict[str, Any]:  # noqa: N803

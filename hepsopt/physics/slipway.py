@@ -1,21 +1,40 @@
-"""Water-to-land transition on a slipway, eqs (22)-(26): geometry, buoyancy, hydrodynamic drag.
+"""Water-to-land transition on a slipway, eqs (22)-(26): geometry, buoyancy, axle loads, hydrodynamic drag.
 
-The immersed hull on the slipway is the paper's wedge: draft d(s) = max(0, d_max - s sin(theta)),
-waterline length L_wl = d/tan(theta) (printed: d/sin(theta)), beam B_wl(d) = B + 2 (d - d_TK) tan(beta),
-displaced volume V_c = C_B B_wl L_wl d, wetted surface S = L_wl (2 d + C_M B_wl) sqrt(1 + C_WP/2),
-midship (deep-end) section A_M = C_M B_wl d. Floats or CasADi symbols; SI units.
+The distance ``s`` (m) runs along the slipway; ``s = 0`` is the toe, where the rear (driven) wheels touch
+the ramp and the vehicle lies parallel to it. From there the immersed hull is the paper's wedge: stern
+draft d(s) = max(0, d_max - s sin(theta)), waterline length L_wl = d/tan(theta) (printed: d/sin(theta)),
+beam B_wl(d) = B + 2 (d - d_TK) tan(beta). Model options (:mod:`hepsopt.physics.options`):
+
+- ``wedge_volume``: ``paper`` V = C_B B_wl L_wl d (the level hull's C_B); ``prism`` V = 1/2 B_wl L_wl d,
+  the triangular prism of depth d and waterline length d/tan(theta) (C_B = 0.5 on its box).
+- ``buoyancy_centre``: ``cg`` (the buoyancy acts through the centre of gravity and only scales the axle
+  loads); ``centroid`` (it acts at the wedge's centroid, L_wl/3 forward of the stern, behind the CG, and the
+  axle loads follow from moments about the rear contact).
+- ``toe_draft``: the paper's fitted d_max, Archimedes (buoyancy = weight), or ``touchdown``: the stern
+  draft at which the moment balance puts zero load on the rear axle, so the rear wheels just touch.
+- ``toe_contact``: ``none`` (the transition starts on the wedge) or ``first_contact``: before the toe the
+  front wheels meet the ramp while the hull floats level (s = -s_p, the water phase's end), and over the
+  pitch-up -s_p < s < 0 the front wheels climb while the rear floats (no load on the driven axle) and
+  the hull trims from level to theta. The immersed geometry (stern draft, volume, waterline length,
+  wetted area, sections) passes from the floating hull's to the toe wedge's by a C1 smoothstep in s, and
+  the hydrodynamics are the water phase's resistance model on that immersed hull, so draft, buoyancy,
+  every resistance term and the propeller's immersion are continuous where the phases meet.
+
+Floats or CasADi symbols; SI units.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 
+from . import water
 from .options import ModelOptions
-from .smooth import smax
-from .water import froude_number, hull_afloat, transom_c6, wave_speed_factor
+from .smooth import select, smax
+from .validity import Range
 
 #: eq (25)'s S_BH beam term as printed (the other terms use C_M*B = 1.701)
 PRINTED_SBH_BEAM_M = 1.5043
@@ -25,37 +44,97 @@ PAPER_REFERENCE_ANGLE_RAD = math.radians(20.0)
 #: draft floor that keeps d^-0.7 finite at full emergence (m)
 _D_FLOOR = 1e-9
 
+#: The wedge model: a flat bottom lying on the ramp and a still, level water surface; the paper studies
+#: 10-20 deg and calls 20 deg "the maximum practical slipway angle" (sec. 3.1); the wedge must fit the hull.
+SLIPWAY_RANGES: tuple[Range, ...] = (
+    Range("slipway_wedge", "angle_deg", 1.0, 20.0, "paper sec. 3.1/3.3: 10-20 deg studied, 20 deg the practical "
+          "maximum; steeper ramps meet the bow and the approach angle first"),
+    Range("slipway_wedge", "L_wl/L_hull", 0.0, 1.0, "the wedge's waterline d/tan(theta) must fit the hull's length"),
+)
+
 
 def transition_density(vehicle: Any, options: ModelOptions) -> Any:
     """Water density of the transition model (kg/m3): the paper's 1000 or the vehicle's 1025."""
-    return vehicle.paper_density_kg_m3 if options.transition_density == "printed" else vehicle.water_density_kg_m3
+    if options.transition_density == "printed" and options.toe_contact == "none":
+        return vehicle.paper_density_kg_m3
+    return vehicle.water_density_kg_m3
 
 
 def waterline_length(draft_m: Any, slipway_angle_rad: Any, options: ModelOptions) -> Any:
     """Waterline length of the wedge (m): d/tan(theta), or d/sin(theta) as printed."""
-    if options.waterline_length == "printed":
+    if options.waterline_length == "printed" and options.toe_contact == "none":
         return draft_m / ca.sin(slipway_angle_rad)
     return draft_m / ca.tan(slipway_angle_rad)
 
 
 def waterline_beam(draft_m: Any, vehicle: Any) -> Any:
-    """B_wl(d) = B + 2 (d - d_TK) tan(beta), d_TK the level floating draft (m)."""
-    design_draft = hull_afloat(vehicle, vehicle.hull_design_mass_kg).draft_m
-    return smax(vehicle.hull_beam_m + 2.0 * (draft_m - design_draft) * ca.tan(vehicle.side_flare_rad),
+    """B_wl(d) = B + 2 (d - d_TK) tan(beta), d_TK the level floating draft at the design mass (m)."""
+    return smax(vehicle.hull_beam_m + 2.0 * (draft_m - water.design_draft_m(vehicle)) * ca.tan(vehicle.side_flare_rad),
                 0.05 * vehicle.hull_beam_m)
 
 
+def _volume_factor(vehicle: Any, options: ModelOptions) -> Any:
+    """V_c / (B_wl L_wl d): the level hull's C_B (paper) or 1/2 (a triangular prism)."""
+    return 0.5 if options.wedge_volume == "prism" else vehicle.block_coefficient
+
+
 def displaced_volume(draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions) -> Any:
-    """V_c = C_B B_wl L_wl d (m3); with the paper's constants 1.18048 d^2 / sin(theta)."""
-    return (vehicle.block_coefficient * waterline_beam(draft_m, vehicle)
+    """V_c of the wedge (m3): C_B B_wl L_wl d (the paper: 1.18048 d^2/sin(theta)) or 1/2 B_wl L_wl d."""
+    return (_volume_factor(vehicle, options) * waterline_beam(draft_m, vehicle)
             * waterline_length(draft_m, slipway_angle_rad, options) * draft_m)
 
 
-def toe_draft(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, iterations: int = 8) -> Any:
-    """Draft at the slipway toe d_max (m), eq (22) with phi = 0.
+def rear_overhang_arm(slipway_angle_rad: Any, vehicle: Any) -> Any:
+    """Horizontal distance (m) from the rear wheels' contact to the stern's keel, on the ramp (positive aft).
+
+    The stern's keel sits ``rear_overhang_m`` behind the rear axle and ``ground_clearance_m`` above the ramp.
+    """
+    return (vehicle.rear_overhang_m * ca.cos(slipway_angle_rad)
+            + vehicle.ground_clearance_m * ca.sin(slipway_angle_rad))
+
+
+def buoyancy_arm(draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions) -> Any:
+    """Horizontal lever arm (m, forward of the rear contact) of the wedge's centre of buoyancy.
+
+    The wedge is a triangle of depth d at the stern and waterline length L_wl: its centroid lies L_wl/3
+    forward of the stern.
+    """
+    return waterline_length(draft_m, slipway_angle_rad, options) / 3.0 - rear_overhang_arm(slipway_angle_rad,
+                                                                                            vehicle)
+
+
+def _cg_arm(slipway_angle_rad: Any, vehicle: Any) -> Any:
+    """Horizontal lever arm (m) of the weight about the rear contact on the ramp: x_G cos - h sin."""
+    x_g = vehicle.front_axle_fraction * vehicle.wheelbase_m
+    return x_g * ca.cos(slipway_angle_rad) - vehicle.cg_height_m * ca.sin(slipway_angle_rad)
+
+
+def axle_loads(weight_N: Any, buoyancy_N: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any,  # noqa: N803
+               options: ModelOptions, eps: float = 0.0) -> tuple[Any, Any]:
+    """(front, rear) normal loads (N) on the ramp with the buoyancy ``buoyancy_N``.
+
+    ``cg``: the buoyancy acts through the CG, ``N = (W - B)`` split as on a dry grade
+    (:func:`hepsopt.physics.land.axle_loads`). ``centroid``: moments about the rear contact,
+    ``N_f L = W (x_G cos - h sin) - B a_B`` (a_B the wedge centroid's arm), ``N_r = (W - B) cos - N_f``.
+    """
+    from . import land
+
+    on_wheels = smax(weight_N - buoyancy_N, 0.0, eps)
+    if options.buoyancy_centre == "cg":
+        return land.axle_loads(on_wheels, slipway_angle_rad, vehicle.front_axle_fraction, vehicle.cg_height_m,
+                               vehicle.wheelbase_m)
+    a_b = buoyancy_arm(draft_m, slipway_angle_rad, vehicle, options)
+    front = (weight_N * _cg_arm(slipway_angle_rad, vehicle) - buoyancy_N * a_b) / vehicle.wheelbase_m
+    return front, on_wheels * ca.cos(slipway_angle_rad) - front
+
+
+def toe_draft(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, iterations: int = 12) -> Any:
+    """Stern draft at the slipway toe d_max (m), eq (22) with phi = 0.
 
     ``fitted``: the paper's values, d_ref (m/860)^a (sin(theta)/sin 20)^b (0.685 m quoted at 860 kg, 20 deg);
-    ``archimedes``: rho V_c(d) = m solved for d (Newton on the flared wedge; closed form for beta = 0).
+    ``archimedes``: rho g V_c(d) = m g (Newton on the flared wedge; closed form for beta = 0);
+    ``touchdown``: the rear axle's load is zero, ``B(d) (cos - a_B(d)/L) = W (cos - a_G/L)`` (Newton from the
+    draft whose buoyancy carries the static rear share; with ``buoyancy_centre = cg`` it is Archimedes').
     """
     if options.toe_draft == "fitted":
         return (vehicle.paper_toe_draft_m
@@ -64,51 +143,176 @@ def toe_draft(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, itera
                 ** vehicle.paper_toe_draft_angle_exponent)
     rho = transition_density(vehicle, options)
     k = waterline_length(1.0, slipway_angle_rad, options)  # L_wl per metre of draft
-    cb, b0, tb = vehicle.block_coefficient, vehicle.hull_beam_m, ca.tan(vehicle.side_flare_rad)
-    d_design = hull_afloat(vehicle, vehicle.hull_design_mass_kg).draft_m
-    target = vehicle.mass_kg / (rho * cb * k)  # = B_wl(d) d^2
+    kappa, b0, tb = _volume_factor(vehicle, options), vehicle.hull_beam_m, ca.tan(vehicle.side_flare_rad)
+    d_design = water.design_draft_m(vehicle)
+    target = vehicle.mass_kg / (rho * kappa * k)  # = B_wl(d) d^2 at Archimedes
     d = ca.sqrt(target / b0)  # exact for vertical sides (beta = 0)
-    for _ in range(iterations):
+    for _ in range(iterations // 2):
         beam = b0 + 2.0 * (d - d_design) * tb
         d = d - (beam * d**2 - target) / (2.0 * tb * d**2 + 2.0 * beam * d)
+    if options.toe_draft == "archimedes" or options.buoyancy_centre == "cg":
+        return d
+    c, lwb = ca.cos(slipway_angle_rad), vehicle.wheelbase_m
+    weight = vehicle.mass_kg * vehicle.gravity_m_s2
+    rhs = weight * (c - _cg_arm(slipway_angle_rad, vehicle) / lwb)
+    g = vehicle.gravity_m_s2
+    back = rear_overhang_arm(slipway_angle_rad, vehicle)
+    d = d * ca.sqrt(smax(1.0 - _cg_arm(slipway_angle_rad, vehicle) / (lwb * c), 0.05))
+    for _ in range(iterations):
+        beam = b0 + 2.0 * (d - d_design) * tb
+        buoy = rho * g * kappa * beam * k * d**2
+        lever = c - (k * d / 3.0 - back) / lwb
+        f = buoy * lever - rhs
+        df = rho * g * kappa * k * (beam * 2.0 * d + 2.0 * tb * d**2) * lever - buoy * k / (3.0 * lwb)
+        d = d - f / df
     return d
 
 
+def pitch_up_distance(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, draft_at_toe_m: Any = None) -> Any:
+    """s_p (m): how far the front wheels climb from first contact (hull level, afloat) to the toe.
+
+    At first contact the front wheels touch the ramp ``ground_clearance_m`` below the floating keel (draft
+    T0); at the toe the vehicle lies on the ramp with the stern's keel at depth d_max, the front contact
+    ``rear_overhang_m + wheelbase_m`` further up: s_p = (T0 - d_max + c (1 - cos))/sin + x_r + L_wb.
+    Zero without ``first_contact``. ``draft_at_toe_m``: d_max when already known.
+    """
+    if options.toe_contact != "first_contact":
+        return 0.0 * slipway_angle_rad
+    t0 = water.hull_afloat(vehicle).draft_m
+    d_toe = toe_draft(slipway_angle_rad, vehicle, options) if draft_at_toe_m is None else draft_at_toe_m
+    c = vehicle.ground_clearance_m
+    return ((t0 - d_toe + c * (1.0 - ca.cos(slipway_angle_rad))) / ca.sin(slipway_angle_rad)
+            + vehicle.rear_overhang_m + vehicle.wheelbase_m)
+
+
+@dataclass(frozen=True)
+class Toe:
+    """What a slipway's toe fixes, for one angle, vehicle and model: the stern draft there (m), the pitch-up
+    distance before it (m, 0 without ``first_contact``) and the level floating draft (m). Computed once
+    (:func:`toe`) and passed to the functions of a point on the slipway, so an NLP evaluates it once."""
+
+    draft_m: Any
+    pitch_up_m: Any
+    floating_draft_m: Any
+
+
+def toe(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions) -> Toe:
+    """The :class:`Toe` of a slipway."""
+    d_toe = toe_draft(slipway_angle_rad, vehicle, options)
+    return Toe(d_toe, pitch_up_distance(slipway_angle_rad, vehicle, options, d_toe),
+               water.hull_afloat(vehicle).draft_m)
+
+
 def draft(distance_m: Any, draft_at_toe_m: Any, slipway_angle_rad: Any, eps: float = 0.0) -> Any:
-    """d(s) = max(0, d_max - s sin(theta)) (m); smoothed by ``eps`` (m) in an NLP."""
+    """d(s) = max(0, d_max - s sin(theta)) (m) on the wedge (s >= 0); smoothed by ``eps`` (m) in an NLP."""
     return smax(draft_at_toe_m - distance_m * ca.sin(slipway_angle_rad), 0.0, eps)
 
 
-def transition_hydrodynamics(speed: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any,
-                             options: ModelOptions) -> dict[str, Any]:
-    """Buoyancy and hydrodynamic resistance on the slipway, eqs (24)-(25), with the errata options.
+def _smoothstep(w: Any) -> Any:
+    return w * w * (3.0 - 2.0 * w)
 
-    Returns geometry (``L_wl``, ``B_wl``, ``V_c``, ``S``, ``A_M``), ``buoyancy`` (N), the resistance
-    components ``R_F`` (with form factor), ``R_W``, ``R_TR``, ``R_A`` and their sum ``R`` (N).
-    With the paper options and the packaged constants this is eq (25):
-    ``V^2 d [850.5 + (2.34 d + 1.99)/sin(theta) (1.702 + 2.343 sin^0.8/d^0.7)] + 267 d^2/sin(theta)``.
+
+def pitch_up_weight(distance_m: Any, at_toe: Toe, options: ModelOptions) -> Any:
+    """Share (0 to 1, C1 smoothstep) of the way from the floating hull to the toe wedge at ``distance_m`` (m).
+
+    1 at and after the toe (s >= 0), 0 at first contact s = -s_p and before.
     """
+    if options.toe_contact != "first_contact":
+        return 1.0 + 0.0 * distance_m
+    s_p = smax(at_toe.pitch_up_m, 1e-3)
+    w = (distance_m + s_p) / s_p
+    return select(w >= 1.0, 1.0 + 0.0 * w, select(w <= 0.0, 0.0 * w, _smoothstep(w)))
+
+
+def stern_depth(distance_m: Any, slipway_angle_rad: Any, at_toe: Toe, options: ModelOptions) -> Any:
+    """Signed depth of the stern's keel below the water (m) at ``distance_m`` along the slipway.
+
+    Negative once the hull has left the water (the propeller, which may hang below the keel, can still dip).
+    """
+    on_wedge = at_toe.draft_m - distance_m * ca.sin(slipway_angle_rad)
+    if options.toe_contact != "first_contact":
+        return on_wedge
+    w = pitch_up_weight(distance_m, at_toe, options)
+    return select(distance_m >= 0.0, on_wedge, (1.0 - w) * at_toe.floating_draft_m + w * at_toe.draft_m)
+
+
+def _paper_hydrodynamics(speed: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any,
+                         options: ModelOptions) -> dict[str, Any]:
+    """Eqs (24)-(25) with the errata options (the transition's own resistance formulas)."""
     d = draft_m + _D_FLOOR
     rho = transition_density(vehicle, options)
     g = vehicle.gravity_m_s2
     L = waterline_length(d, slipway_angle_rad, options)
     B = waterline_beam(d, vehicle)
-    volume = vehicle.block_coefficient * B * L * d
+    volume = _volume_factor(vehicle, options) * B * L * d
     beam_term = PRINTED_SBH_BEAM_M if options.wetted_surface_beam == "printed" else vehicle.midship_coefficient * B
     S = L * (2.0 * d + beam_term) * ca.sqrt(1.0 + 0.5 * vehicle.waterplane_coefficient)
     area_m = vehicle.midship_coefficient * B * d
     v2 = speed**2
     form = 0.93 + vehicle.transition_form_factor_coeff * (B / L) ** 1.06806 * (d / L) ** 0.46106 * (
-        L**3 / volume) ** 0.36486
+        L**3 / (vehicle.block_coefficient * B * L * d)) ** 0.36486
     r_f = 0.5 * rho * vehicle.transition_friction_cf * S * v2 * form
     r_a = 0.5 * rho * vehicle.transition_correlation_ca * S * v2
     if options.wave_resistance == "frozen":
         wave = vehicle.transition_wave_factor
     else:
-        hull = hull_afloat(vehicle)
-        wave = wave_speed_factor(hull, froude_number(speed, hull.length_m, g))
+        hull = water.hull_afloat(vehicle)
+        wave = water.wave_speed_factor(hull, water.froude_number(speed, hull.length_m, g), options.holtrop_version)
     r_w = rho * g * volume * wave
-    c6 = 1.0 if options.transom == "paper" else transom_c6(speed, area_m, B, vehicle.waterplane_coefficient)
+    c6 = 1.0 if options.transom == "paper" else water.transom_c6(speed, area_m, B, vehicle.waterplane_coefficient)
     r_tr = 0.5 * rho * c6 * area_m * v2
     return {"L_wl": L, "B_wl": B, "V_c": volume, "S": S, "A_M": area_m, "buoyancy": rho * g * volume,
             "R_F": r_f, "R_W": r_w, "R_TR": r_tr, "R_A": r_a, "R": r_f + r_w + r_tr + r_a}
+
+
+def wedge_hull(draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions) -> water.ImmersedHull:
+    """The immersed wedge at stern draft ``draft_m`` as an :class:`~hepsopt.physics.water.ImmersedHull`.
+
+    Waterline L_wl = d/tan(theta); volume per ``wedge_volume``; wetted area the bottom L_wl B_wl plus the two
+    triangular sides L_wl d; the deepest section (the stern) C_M B_wl d faces the flow; the immersed transom
+    area scales with the stern draft, A_T d / T_design. The level hull's regressions (1 + k1, C_A, the
+    wave factor) serve it.
+    """
+    d = draft_m + _D_FLOOR
+    L = waterline_length(d, slipway_angle_rad, options)
+    B = waterline_beam(d, vehicle)
+    return water.ImmersedHull(
+        length_m=L, beam_m=B, draft_m=d, volume_m3=_volume_factor(vehicle, options) * B * L * d,
+        wetted_area_m2=L * (B + d), section_area_m2=vehicle.midship_coefficient * B * d,
+        transom_area_m2=vehicle.transom_area_m2 * d / water.design_draft_m(vehicle),
+        form=water.hull_afloat(vehicle, transom_scales=True))
+
+
+def transition_hydrodynamics(distance_m: Any, speed: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any,
+                             options: ModelOptions, at_toe: Toe | None = None) -> dict[str, Any]:
+    """Buoyancy and hydrodynamic resistance on the slipway at ``distance_m`` (m), per ``toe_contact``.
+
+    Returns geometry (``L_wl``, ``B_wl``, ``V_c``, ``S``, ``A_M``), ``buoyancy`` (N), the resistance
+    components (``R_F`` with form factor, ``R_W``, ``R_TR``, ``R_A``, and with ``first_contact`` every term of
+    the water model) and their sum ``R`` (N). With ``toe_contact = none`` and the paper options this is eq (25):
+    ``V^2 d [850.5 + (2.34 d + 1.99)/sin(theta) (1.702 + 2.343 sin^0.8/d^0.7)] + 267 d^2/sin(theta)``.
+    """
+    if options.toe_contact != "first_contact":
+        return _paper_hydrodynamics(speed, draft_m, slipway_angle_rad, vehicle, options)
+    at_toe = toe(slipway_angle_rad, vehicle, options) if at_toe is None else at_toe
+    toe_hull = wedge_hull(at_toe.draft_m, slipway_angle_rad, vehicle, options)
+    floating = water.level_hull(vehicle, options)
+    w = pitch_up_weight(distance_m, at_toe, options)
+    pitching = water.ImmersedHull.blend(floating, toe_hull, w)
+    hull = water.ImmersedHull.choose(distance_m >= 0.0, wedge_hull(draft_m, slipway_angle_rad, vehicle, options),
+                                     pitching)
+    rho, g = vehicle.water_density_kg_m3, vehicle.gravity_m_s2
+    out = water.hull_resistance(hull, speed, vehicle, options)
+    out.update({"L_wl": hull.length_m, "B_wl": hull.beam_m, "V_c": hull.volume_m3, "S": hull.wetted_area_m2,
+                "A_M": hull.section_area_m2, "buoyancy": rho * g * hull.volume_m3, "R": out["R_T"]})
+    return out
+
+
+def validity_quantities(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions,
+                        draft_at_toe_m: Any) -> dict:
+    """The slipway model's validity outputs: the angle (deg) and the toe wedge's waterline over the hull length."""
+    ratio = waterline_length(draft_at_toe_m, slipway_angle_rad, options) / vehicle.hull_waterline_length_m
+    from .validity import outputs
+
+    return outputs(SLIPWAY_RANGES, {"angle_deg": slipway_angle_rad * (180.0 / math.pi) + 0.0 * distance_m,
+                                    "L_wl/L_hull": ratio + 0.0 * distance_m})

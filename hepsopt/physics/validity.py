@@ -1,0 +1,120 @@
+"""Ranges of validity of the empirical models, and the check of a result against them.
+
+Each empirical model states its range beside its formula (``HOLTROP_MENNEN_RANGES`` in
+:mod:`~hepsopt.physics.water`, ``PROPELLER_RANGES`` in :mod:`~hepsopt.physics.propeller`,
+``SLIPWAY_RANGES`` in :mod:`~hepsopt.physics.slipway`). A phase exposes the quantities those ranges
+speak of as outputs named ``valid:<model>:<quantity>``; :func:`assess` reads them off a result's time
+series and returns one entry per quantity that left its range, with the worst value and where it
+happened. The check travels with the result (a ``validity`` list), never as a print inside physics.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+PREFIX = "valid:"
+
+
+@dataclass(frozen=True)
+class Range:
+    """The range [low, high] of one quantity inside which an empirical ``model`` was fitted or holds."""
+
+    model: str
+    quantity: str
+    low: float
+    high: float
+    source: str
+
+    @property
+    def output_name(self) -> str:
+        """The name of the output that carries the quantity: ``valid:<model>:<quantity>``."""
+        return f"{PREFIX}{self.model}:{self.quantity}"
+
+
+def outputs(ranges: Iterable[Range], values: dict[str, Any]) -> dict[str, Any]:
+    """``{range.output_name: values[range.quantity]}`` for the ranges whose quantity is in ``values``."""
+    return {r.output_name: values[r.quantity] for r in ranges if r.quantity in values}
+
+
+def _registry() -> dict[str, Range]:
+    from .propeller import PROPELLER_RANGES
+    from .slipway import SLIPWAY_RANGES
+    from .water import BLUFF_RANGES, HOLTROP_MENNEN_RANGES, TABLE_RANGES
+
+    return {r.output_name: r for r in (*HOLTROP_MENNEN_RANGES, *BLUFF_RANGES, *TABLE_RANGES, *PROPELLER_RANGES,
+                                       *SLIPWAY_RANGES)}
+
+
+def assess(phase: str, series: dict[str, np.ndarray], t: np.ndarray | None = None,
+           s: np.ndarray | None = None) -> list[dict[str, Any]]:
+    """Validity entries of one phase's time series (outputs by name, SI units).
+
+    Each entry: ``model``, ``quantity``, ``value`` (the worst: farthest outside), ``range`` [low, high],
+    ``where`` (the phase and the t (s) and s (m) of the worst value) and the ``source`` of the range.
+    """
+    registry = _registry()
+    entries = []
+    for name, values in series.items():
+        if not name.startswith(PREFIX):
+            continue
+        rng = registry[name]
+        low, high = rng.low, rng.high
+        arr = np.atleast_1d(np.asarray(values, float))
+        excess = np.maximum(low - arr, arr - high)
+        if arr.size == 0 or not np.any(excess > 1e-9 * max(1.0, abs(high))):
+            continue
+        i = int(np.nanargmax(excess))
+        where = {"phase": phase}
+        if t is not None:
+            where["t_s"] = float(np.atleast_1d(t)[i])
+        if s is not None:
+            where["s_m"] = float(np.atleast_1d(s)[i])
+        entries.append({"model": rng.model, "quantity": rng.quantity, "value": float(arr[i]),
+                        "range": [low, high], "where": where, "source": rng.source})
+    return entries
+
+
+def merge(entries: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One entry per (model, quantity): the worst over all the given entries, in first-seen order."""
+    best: dict[tuple[str, str], dict[str, Any]] = {}
+
+    def excess(e: dict[str, Any]) -> float:
+        low, high = e["range"]
+        return max(low - e["value"], e["value"] - high)
+    for e in entries:
+        key = (e["model"], e["quantity"])
+        if key not in best or excess(e) > excess(best[key]):
+            best[key] = e
+    return list(best.values())
+
+
+def describe(entry: dict[str, Any]) -> str:
+    """One line: ``holtrop_mennen Fn = 0.62 outside [0, 0.45] (water, t = 3.2 s, s = -4.1 m)``."""
+    w = entry["where"]
+    units = {"t_s": ("t", "s"), "s_m": ("s", "m")}
+    at = [w.get("case", w["phase"])]
+    at += [f"{units[k][0]} = {v:.3g} {units[k][1]}" for k, v in w.items() if k in units]
+    low, high = entry["range"]
+    return (f"{entry['model']} {entry['quantity']} = {entry['value']:.3g} outside [{low:g}, {high:g}] "
+            f"({', '.join(at)})")
+
+
+def warn(entries: Iterable[dict[str, Any]], stream: Any = None) -> int:
+    """Print one ``warning:`` line per (model, quantity) to ``stream`` (default stderr); returns the count."""
+    import sys
+
+    stream = sys.stderr if stream is None else stream
+    merged = merge(entries)
+    for e in merged:
+        print(f"hepsopt: warning: {describe(e)}: the model is used outside its range of validity", file=stream)
+    return len(merged)
+
+
+def finite(entries: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The entries with NaN values dropped (a quantity undefined at some node, e.g. a draft of zero)."""
+    return [e for e in entries if math.isfinite(e["value"])]
