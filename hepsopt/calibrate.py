@@ -67,8 +67,11 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         (("transition.t_end.m860.theta20", "the 6.4 s claim: even a constant 0.5 m/s crosses 2.391 m in 4.8 s"),),
         # weights ~ 1 / tolerance: Table 2 within 10 % a cell, Table 6 within 6 %, Tables 3-5 within 3 %
         (("table2", 1.10), ("table6", 1.67), ("table3", 3.33), ("table4", 3.33), ("table5", 3.33)),
+        # the agreed tolerances, then the largest error per table an independent reconstruction reached
+        # (REPRODUCTION.md sec. 3): the minimax stage minimises the worst use of all of them
         (("table2", "max", 0.10), ("table6", "max", 0.06), ("table3", "mean", 0.03), ("table4", "mean", 0.03),
-         ("table5", "mean", 0.03)),
+         ("table5", "mean", 0.03), ("table2", "max", 0.090), ("table3", "max", 0.032), ("table4", "max", 0.018),
+         ("table5", "max", 0.016), ("table6", "max", 0.053)),
     ),
     CalibrationGroup(
         "land", ("peak_power_kw", "max_torque_nm", "rolling_coefficient", "drag_area_m2"),

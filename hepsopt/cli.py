@@ -153,7 +153,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    from .physics.options import CHOICES, PRESETS
+    from .physics.options import CHOICES, FREE, PRESETS
     from .vehicle import SCHEMA, load_vehicle
 
     vehicle = load_vehicle()
@@ -165,6 +165,8 @@ def cmd_list(args: argparse.Namespace) -> int:
     for name, (allowed, doc) in CHOICES.items():
         marks = ", ".join(f"{p}={getattr(o, name)}" for p, o in PRESETS.items())
         print(f"  {name:<22} {'|'.join(allowed):<36} {marks}\n      {doc}")
+    for name, doc in FREE.items():
+        print(f"  {name:<22} {'(a value)':<36}\n      {doc}")
     return 0
 
 

@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 from . import phases
 from .physics import validity
 from .physics.options import ModelOptions
-from .simulate import Trajectory, parameter_vector, phase_functions, simulate
+from .simulate import ControlLaw, Trajectory, parameter_vector, phase_functions, simulate
 from .vehicle import Vehicle
 
 KMH = 1.0 / 3.6
@@ -152,15 +152,32 @@ def grade_top_speed(vehicle: Vehicle, options: ModelOptions, grade_percent: floa
     return brentq(f, lo, hi, xtol=1e-9)
 
 
+def transition_law(vehicle: Vehicle, options: ModelOptions, angle_rad: float) -> ControlLaw | None:
+    """The control law of the transition replay: None (the simulator's full-envelope wheel force, the paper's)
+    or, with the open-water propeller, the egress's full-envelope law (:mod:`hepsopt.mission`), which also
+    drives the propeller while it is immersed: in the consistent model the rear wheels carry no load at the
+    toe, so the propeller must push the vehicle onto its wheels."""
+    if options.propeller_thrust != "open_water":
+        return None
+    from . import mission
+
+    problem = {"slipway_angle_rad": angle_rad, "start_distance_m": 0.0, "end_distance_m": TRANSITION_END_M,
+               "start_speed_m_s": TRANSITION_U0_M_S, "max_time_s": 60.0}
+    p = np.array([*vehicle.to_vector(), *[problem[n] for n in mission.PROBLEM_NAMES]])
+    return ControlLaw(mission.mission_phase("transition", options).envelope_law, p)
+
+
 def replay_transition(vehicle: Vehicle, options: ModelOptions, masses: tuple[float, ...] = MASSES_KG,
                       angles_deg: tuple[float, ...] = ANGLES_DEG, rtol: float = 1e-9) -> ReplayResult:
-    """Figs 13-16 and Tables 2-6: from u = 0.5 m/s at s = 0 to s = 2.391 m, for each mass and angle."""
+    """Figs 13-16 and Tables 2-6: from u = 0.5 m/s at s = 0 to s = 2.391 m, for each mass and angle
+    (with the control law of :func:`transition_law`)."""
     res = ReplayResult()
     for m in masses:
         for th in angles_deg:
             veh = vehicle.replace(mass_kg=float(m))
             tr = simulate("transition", veh, options, angle_rad=math.radians(th), v0=TRANSITION_U0_M_S,
-                          s_end=TRANSITION_END_M, t_end=60.0, rtol=rtol, atol=rtol * 0.1)
+                          s_end=TRANSITION_END_M, t_end=60.0, rtol=rtol, atol=rtol * 0.1,
+                          control=transition_law(veh, options, math.radians(th)))
             key = f"{_mkey(m)}.{_tkey(th)}"
             res.trajectories[f"transition.{key}"] = tr
             o = tr.outputs

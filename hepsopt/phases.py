@@ -108,7 +108,7 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
     d_max = at_toe.draft_m
     depth = slipway.stern_depth(s, slipway_angle_rad, at_toe, options)
     d = smax(depth, 0.0, eps)
-    hydro = slipway.transition_hydrodynamics(s, v, d, slipway_angle_rad, vehicle, options, at_toe)
+    hydro = slipway.transition_hydrodynamics(v, d, slipway_angle_rad, vehicle, options, s, at_toe)
     weight = vehicle.weight_N
     buoy = hydro["buoyancy"]
     eq23 = math.radians(20.0) if options.eq23_angle == "printed" else slipway_angle_rad
@@ -130,13 +130,13 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
         n_r = select(s >= 0.0, n_r, 0.0 * n_r)
     m = vehicle.mass_kg
     if options.inertia == "literal":
-        k = vehicle.paper_inertia_factor
-        m_eff = (1.0 + k) * m
+        m_eff = (1.0 + vehicle.paper_inertia_factor) * m
     else:
-        k = vehicle.rotating_mass_factor
-        m_eff = k * m
+        m_eff = vehicle.rotating_mass_factor * m
     accel = (wheel_force + thrust - f_f - f_i - hydro["R"]) / m_eff
-    f_c = f_f + f_i + k * m * accel
+    # F_c as eq (23) prints it, with 1.05 m a (the rotating-mass factor); the literal eq (26) also divides the
+    # net force by the effective mass (1 + k) m, k fitted (REPRODUCTION.md sec. 1: about 2.05 m)
+    f_c = f_f + f_i + vehicle.rotating_mass_factor * m * accel
     r_parts = sum(val for key, val in hydro.items() if key.startswith("R_") and key != "R_T")
     out = {"draft": d, "d_max": d_max, "stern_depth": depth, "F_wheel": wheel_force, "thrust": thrust, "F_f": f_f,
            "F_i": f_i, "F_c": f_c, "N_front": n_f, "N_rear": n_r,

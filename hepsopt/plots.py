@@ -174,27 +174,30 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
     _decorate(ax, fontsize=7)
     paths.append(_save(fig, out / "traction.png"))
 
-    trans = [(n, o, c) for n, o, c in _each(outputs, phase_names) if n == "transition"]
-    if trans:
-        fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-        for _, o, c in trans:
-            a1.plot(o["s"], o["draft"], color=c, label="stern draft d(s)")
-            a1.plot(o["s"], o["immersion"] * float(np.max(o["draft"])), color=c, ls=":",
-                    label="propeller immersion (x d_max)")
-            a2.plot(o["s"], o["buoyancy"], color=c, label="buoyancy")
-            a2.plot(o["s"], o["N_rear"], color="tab:red", label="N_rear (driven axle)")
-            a2.plot(o["s"], o["N_front"], color="tab:purple", label="N_front")
-        a1.set(xlabel="s (m)", ylabel="m", title="draft on the slipway")
-        a2.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
-        _decorate(a1, a2)
-        fig.suptitle(f"{title}: the hull leaving the water")
+    afloat = [(n, o, c) for n, o, c in _each(outputs, phase_names) if "draft" in o and "buoyancy" in o]
+    if any(n == "transition" for n, _, _ in afloat):
+        fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.2))
+        for name, o, c in afloat:
+            a1.plot(o["s"], o["draft"], color=c, label=f"{name}: stern draft")
+            a2.plot(o["s"], o["immersion"], color=c, label=f"{name}: propeller immersion")
+            a3.plot(o["s"], o["buoyancy"], color=c, label=f"{name}: buoyancy")
+            if "N_rear" in o:
+                a3.plot(o["s"], o["N_rear"], color=c, ls="--", label=f"{name}: N_rear (driven axle)")
+                a3.plot(o["s"], o["N_front"], color=c, ls=":", label=f"{name}: N_front")
+        a1.set(xlabel="s (m)", ylabel="m", title="stern draft (level afloat, trimming, on the wedge)")
+        a2.set(xlabel="s (m)", ylabel="share of open-water thrust", title="propeller immersion", ylim=(-0.02, 1.05))
+        a3.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
+        _decorate(a1, a2, a3, fontsize=7)
+        fig.suptitle(f"{title}: the hull leaving the water (s = 0: the toe, where the rear wheels touch)")
         paths.append(_save(fig, out / "draft_buoyancy.png"))
 
     fig, ax = plt.subplots(figsize=(8, 4.6))
-    styles = {"R_F": "-", "R_W": "--", "R_TR": "-.", "R_A": ":", "F_f": "-", "F_i": "--", "F_w": ":"}
+    styles = {"R_F": "-", "R_W": "--", "R_TR": "-.", "R_A": ":", "R_bluff": (0, (5, 1, 1, 1)),
+              "R_table": (0, (3, 1)), "R_APP": (0, (1, 2)), "R_B": (0, (2, 2)),
+              "F_f": "-", "F_i": "--", "F_w": ":"}
     for name, o, c in _each(outputs, phase_names):
         for comp, ls in styles.items():
-            if comp in o:
+            if comp in o and float(np.max(np.abs(o[comp]))) > 1e-6:
                 lw = 2.0 if comp.startswith("F") else 1.0
                 ax.plot(o["s"], o[comp], color=c, ls=ls, lw=lw, label=f"{name}: {comp}")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: resistance components (thin: hydrodynamic)")

@@ -27,7 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .physics.options import CHOICES, model_options
+from .physics.options import CHOICES, FREE, model_options
 from .vehicle import FIELDS, Vehicle, check_value, load_vehicle, read_toml
 
 
@@ -213,8 +213,11 @@ def load_problem(name_or_path: str) -> Problem:
         solver[key] = value
     model_over = {str(k): str(v) for k, v in _table(data, "model_options", where).items()}
     for key, value in model_over.items():
+        if key == "resistance_table":  # a towing-tank CSV, relative to the problem file
+            model_over[key] = str((path.parent / value).resolve())
+            continue
         if key not in CHOICES:
-            raise InputError(f"{where}: unknown model option '{key}' (allowed: {', '.join(CHOICES)})")
+            raise InputError(f"{where}: unknown model option '{key}' (allowed: {', '.join([*CHOICES, *FREE])})")
         if value not in CHOICES[key][0]:
             raise InputError(f"{where}: model option {key} = {value!r}: allowed {', '.join(CHOICES[key][0])}")
     vehicle = data.get("vehicle", "paper")
@@ -224,6 +227,7 @@ def load_problem(name_or_path: str) -> Problem:
                    vehicle_path=vehicle_path, vehicle_overrides=overrides, mesh=mesh, solver=solver,
                    source=where, model_overrides=model_over)
     prob.check()
+    prob.options()  # the options together: a table that cannot be read, a choice that needs another
     return prob
 
 

@@ -143,7 +143,8 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
         ("paper_toe_draft_angle_exponent", "paper", "-", -2.0, 2.0, "calibrated (Table 3)",
          "exponent of (sin(theta)/sin 20 deg) in the paper's toe draft"),
         ("paper_inertia_factor", "paper", "-", 0.8, 1.5, "calibrated (Tables 2-6; nominal 1.05)",
-         "the factor of m*a inside F_res of eq (26) as the tables evidently used it"),
+         "k of the effective mass (1 + k) m of eq (26) solved literally (the 1.05 m a inside F_res; F_c itself "
+         "reports eq (23)'s 1.05 m a)"),
         ("paper_water_thrust_factor", "paper", "-", 0.01, 10.0, "calibrated (water top speed)",
          "effective n_g*K_T/K_Q of eqs (19)-(20) as the paper evidently implemented them"),
     ]

@@ -157,14 +157,21 @@ def _replay_times(folder: Path, vary: list[str], **executor) -> tuple[dict, dict
 def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_path):
     """Replay mode is the envelope law: the same final time as EgressSolver.envelope at that point; two
     processes give the same numbers as one."""
-    vary = ["slipway_angle_deg=6:12:3", "friction=0.5"]
+    vary = ["slipway_angle_deg=4:10:3", "friction=0.5"]
     counts1, a = _replay_times(tmp_path / "a", vary, workers=1)
     counts2, b = _replay_times(tmp_path / "b", vary, workers=2)
     assert counts1 == counts2 == {"optimal": 3}
     assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-12) for k in a)
-    problem = load_problem("min_time_egress").with_values({"slipway_angle_deg": 9.0, "friction": 0.5})
+    problem = load_problem("min_time_egress").with_values({"slipway_angle_deg": 7.0, "friction": 0.5})
     run = EgressSolver(problem).envelope(parameter_vector(problem.vehicle(), problem))
-    assert a[point_key({"slipway_angle_deg": 9.0, "friction": 0.5})] == pytest.approx(run.final_time_s, rel=1e-12)
+    assert a[point_key({"slipway_angle_deg": 7.0, "friction": 0.5})] == pytest.approx(run.final_time_s, rel=1e-12)
+    # the store keeps each point's validity entries: this hull is outside Holtrop-Mennen's L/B and B/T everywhere
+    with Store(tmp_path / "a" / "doe.sqlite") as store:
+        entries = [{(e["model"], e["quantity"]) for e in r["validity"]} for r in store.rows()]
+    assert len(entries) == 3 and all(e >= {("holtrop_bluff", "L/B"), ("holtrop_bluff", "B/T")} for e in entries)
+    write_reports(tmp_path / "a")
+    summary = (tmp_path / "a" / "summary.md").read_text()
+    assert "## Validity of the empirical models" in summary and "| holtrop_bluff | L/B | 3.9 to 9.5 | 3 of 3 |" in summary
 
 
 @pytest.mark.slow
@@ -211,14 +218,14 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
     """Every sweep point starts like a single solve (the envelope law on the problem's initial mesh) and
     the meshes depend only on the solutions, so the sweep's answers are single solves' (measured 4.7e-8
     on the 20 points of the "done when" command), whatever the order of the points."""
-    vary = ["slipway_angle_deg=8,20", "friction=0.2,0.6"]
+    vary = ["slipway_angle_deg=8,10", "friction=0.2,0.6"]
     folder, rep, boundary = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "o", progress=False,
                                     boundary=False)
     rows = {json.dumps(json.loads(k)): (s, t) for k, s, t in _db_rows(folder)}
     assert len(rows) == 4 and rep.counts == {"optimal": 3, "infeasible": 1}
-    # 20 deg with mu = 0.2: mu*N_rear is below the grade force on the ramp
-    assert rows[point_key({"slipway_angle_deg": 20.0, "friction": 0.2})][0] == "infeasible"
-    for angle, mu in ((8.0, 0.6), (20.0, 0.6)):
+    # 10 deg with mu = 0.2: mu*N_rear is below the grade force on the ramp
+    assert rows[point_key({"slipway_angle_deg": 10.0, "friction": 0.2})][0] == "infeasible"
+    for angle, mu in ((8.0, 0.6), (10.0, 0.6)):
         _, _, single, _ = solve_problem("min_time_egress", values={"slipway_angle_deg": angle, "friction": mu})
         status, t = rows[point_key({"slipway_angle_deg": angle, "friction": mu})]
         assert status == "optimal"
@@ -242,7 +249,7 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
 
 
 def test_timeout_is_recorded_and_the_sweep_goes_on(tmp_path):
-    folder, rep, _ = run_doe("paper_transition", ["slipway_angle_deg=10,12"], workers=1, out=tmp_path / "t",
+    folder, rep, _ = run_doe("paper_transition", ["slipway_angle_deg=8,10"], workers=1, out=tmp_path / "t",
                              timeout_s=0.01, boundary=False, progress=False)
     assert rep.counts == {"timeout": 2}
     assert {s for _, s, _ in _db_rows(folder)} == {"timeout"}

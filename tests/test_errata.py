@@ -20,8 +20,9 @@ def tf(vehicle, opts, s=0.3, v=1.5, force=2000.0, theta=TH):
 def test_every_option_has_a_paper_and_a_consistent_choice():
     for name, (allowed, doc) in CHOICES.items():
         assert getattr(CONSISTENT, name) in allowed and getattr(PAPER, name) in allowed and doc
+    # eq23_angle and wetted_surface_beam are printed-only errata; holtrop_version is a documented choice
     assert {n for n in CHOICES if getattr(PAPER, n) != getattr(CONSISTENT, n)} >= set(CHOICES) - {
-        "eq23_angle", "wetted_surface_beam"}
+        "eq23_angle", "wetted_surface_beam", "holtrop_version"}
     with pytest.raises(InputError, match="allowed printed, theta"):
         ModelOptions(eq23_angle="twenty")
 
@@ -92,8 +93,11 @@ def test_toe_draft_fitted_vs_archimedes(vehicle):
     assert fitted == pytest.approx(0.685, rel=0.05)
     r = slipway.transition_hydrodynamics(0.0, fitted, 20 * DEG, vehicle, PAPER)
     assert r["buoyancy"] / vehicle.weight_N > 1.7  # the paper's d_max floats 1.88 x the weight (REPRODUCTION.md)
-    arch = slipway.toe_draft(20 * DEG, vehicle, CONSISTENT)
+    arch = slipway.toe_draft(20 * DEG, vehicle, CONSISTENT.replace(toe_draft="archimedes", buoyancy_centre="cg",
+                                                                     wedge_volume="paper"))
     assert arch < 0.55
+    # the consistent toe (the rear wheels touch down) is shallower still: the front axle carries part of the weight
+    assert slipway.toe_draft(20 * DEG, vehicle, CONSISTENT) < arch
 
 
 def test_water_draft_fixed_makes_resistance_mass_independent(vehicle):

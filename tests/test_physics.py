@@ -71,18 +71,25 @@ def test_transition_resistance_is_eq25_in_paper_mode(vehicle, speed, d, theta_de
     assert r["buoyancy"] * st == pytest.approx(11578.5088 * d * d, rel=3e-4)
 
 
-def test_archimedes_toe_draft_floats_the_vehicle(vehicle):
+ARCHIMEDES = CONSISTENT.replace(toe_draft="archimedes", buoyancy_centre="cg")
+
+
+@pytest.mark.parametrize("wedge", ["paper", "prism"])
+def test_archimedes_toe_draft_floats_the_vehicle(vehicle, wedge):
+    opts = ARCHIMEDES.replace(wedge_volume=wedge)
     for theta in (5, 10, 20, 30):
         th = theta * DEG
-        d = slipway.toe_draft(th, vehicle, CONSISTENT)
-        r = slipway.transition_hydrodynamics(0.0, d, th, vehicle, CONSISTENT)
+        d = slipway.toe_draft(th, vehicle, opts)
+        r = slipway.transition_hydrodynamics(0.0, d, th, vehicle, opts)
         assert r["buoyancy"] == pytest.approx(vehicle.weight_N, rel=1e-7)
-    # 860 kg, 20 deg: about 0.50 m (REPRODUCTION.md), not the paper's 0.685 m
-    assert slipway.toe_draft(20 * DEG, vehicle, CONSISTENT) == pytest.approx(0.5086, abs=2e-3)
+    # 860 kg, 20 deg: about 0.50 m with the level hull's C_B (REPRODUCTION.md), not the paper's 0.685 m; the
+    # triangular prism (C_B = 0.5 on its box) floats at sqrt(0.673/0.5) = 1.16 x that
+    expected = 0.5086 * (1.0 if wedge == "paper" else math.sqrt(vehicle.block_coefficient / 0.5))
+    assert slipway.toe_draft(20 * DEG, vehicle, opts) == pytest.approx(expected, abs=2e-3)
     # a flared hull: Newton's solution still floats it
     flared = vehicle.replace(side_flare_deg=15.0)
-    d = slipway.toe_draft(20 * DEG, flared, CONSISTENT)
-    assert slipway.transition_hydrodynamics(0.0, d, 20 * DEG, flared, CONSISTENT)["buoyancy"] == pytest.approx(
+    d = slipway.toe_draft(20 * DEG, flared, opts)
+    assert slipway.transition_hydrodynamics(0.0, d, 20 * DEG, flared, opts)["buoyancy"] == pytest.approx(
         flared.weight_N, rel=1e-7)
 
 

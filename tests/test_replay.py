@@ -1,6 +1,5 @@
 """The paper-as-implemented replay reaches the agreed fit quality with the calibrated vehicle."""
 
-import math
 
 import numpy as np
 import pytest
@@ -59,7 +58,11 @@ def test_paper_phenomena(paper_replay):
 def test_consistent_model_stalls_on_steep_slipways(vehicle):
     res = replay_paper(vehicle, CONSISTENT, scenarios=("transition",))
     n = res.numbers
-    assert n["table2.u_end.m860.theta10"] > 0.5  # climbs 10 deg
-    assert n["table2.u_end.m860.theta20"] == 0.0 and math.isfinite(n["transition.s_stall.m860.theta20"])
+    for m in (665, 730, 795, 860):  # climbs 10 deg at every load, stalls at 18 and 20 deg
+        assert n[f"table2.u_end.m{m}.theta10"] > 1.0
+        for th in (18, 20):
+            assert n[f"table2.u_end.m{m}.theta{th}"] == 0.0 and 0.3 < n[f"transition.s_stall.m{m}.theta{th}"] < 2.391
+    # 15 deg: only the lightest load gets up
+    assert n["table2.u_end.m665.theta15"] > 0.0 and n["table2.u_end.m860.theta15"] == 0.0
     # peak hydrodynamic resistance is a few hundred N, not ~1700 N
     assert n["table5.R_max.m860.theta20"] < 400.0

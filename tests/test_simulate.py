@@ -40,9 +40,13 @@ def test_land_energy_bookkeeping(vehicle, grade_deg):
 
 
 def test_transition_energy_bookkeeping(vehicle):
-    """On the slipway the potential term is the work against (G - B) sin(theta)."""
+    """On the slipway the potential term is the work against (G - B) sin(theta); wheels and propeller push."""
+    from hepsopt.paper import transition_law
+
     theta = 10 * DEG
-    tr = simulate("transition", vehicle, CONSISTENT, angle_rad=theta, v0=0.5, s_end=2.391, t_end=30.0, n_out=8000)
+    tr = simulate("transition", vehicle, CONSISTENT, angle_rad=theta, v0=0.5, s_end=2.391, t_end=30.0, n_out=8000,
+                  control=transition_law(vehicle, CONSISTENT, theta))
+    assert tr.outputs["thrust"].max() > 100.0 and tr.outputs["F_wheel"].max() > 100.0
     assert tr.status == "distance"
     work = tr.states["W_prop"][-1]
     kinetic = 0.5 * vehicle.rotating_mass_factor * vehicle.mass_kg * (tr.v[-1] ** 2 - 0.5**2)
@@ -58,8 +62,12 @@ def test_events_distance_speed_and_stall(vehicle):
     assert tr.status == "distance" and tr.s[-1] == pytest.approx(100.0, abs=1e-8)
     tr = simulate("land", vehicle, CONSISTENT, v_target=10.0, t_end=100.0)
     assert tr.status == "target_speed" and tr.v[-1] == pytest.approx(10.0, abs=1e-8)
-    # consistent model: 860 kg cannot climb 20 deg with the ~1650 N wheel-force cap (REPRODUCTION.md sec. 4)
-    tr = simulate("transition", vehicle, CONSISTENT, angle_rad=20 * DEG, v0=0.5, s_end=2.391, t_end=30.0)
+    # consistent model: 860 kg cannot climb 20 deg with the ~1650 N wheel-force cap (REPRODUCTION.md sec. 4), even
+    # with the propeller pushing while it is immersed
+    from hepsopt.paper import transition_law
+
+    tr = simulate("transition", vehicle, CONSISTENT, angle_rad=20 * DEG, v0=0.5, s_end=2.391, t_end=30.0,
+                  control=transition_law(vehicle, CONSISTENT, 20 * DEG))
     assert tr.status == "stalled" and 0.3 < tr.s[-1] < 2.391
     grade_force = vehicle.weight_N * (math.sin(20 * DEG) + vehicle.slipway_rolling_coefficient * math.cos(20 * DEG))
     assert tr.outputs["F_wheel"].max() < grade_force

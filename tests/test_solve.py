@@ -1,6 +1,7 @@
 """Optimal egress: optimality against the envelope law, verification, traction, infeasibility, the CLI."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -38,10 +39,23 @@ def test_min_time_egress_is_optimal_verified_and_beats_the_envelope_law(min_time
     for out in res.outputs:
         assert np.all(out["T_motor"][1:] <= out["T_max"][1:] * (1 + 1e-6))
         assert np.all(out["P_shaft"][1:] <= out["P_max"][1:] * (1 + 1e-6))
-    # on the slipway the wheels take the load as the buoyancy goes: at the toe N_rear ~ 0
-    tr_out = res.outputs[1]
-    assert tr_out["buoyancy"][0] == pytest.approx(vehicle.weight_N, rel=1e-5)  # Archimedes at the toe
-    assert tr_out["N_rear"][0] < 1.0 and tr_out["N_rear"][-1] > 4000.0
+    # on the slipway the wheels take the load as the buoyancy goes: at the toe the rear wheels just touch (N_rear ~ 0)
+    # while the front axle, on the ramp since the first contact, carries what the buoyancy does not
+    water_out, tr_out = res.outputs[0], res.outputs[1]
+    assert 0.4 * vehicle.weight_N < tr_out["buoyancy"][0] < 0.6 * vehicle.weight_N
+    assert abs(tr_out["N_rear"][0]) < 1.0 and tr_out["N_rear"][-1] > 4000.0
+    assert tr_out["N_front"][0] == pytest.approx((vehicle.weight_N - tr_out["buoyancy"][0]) * math.cos(math.radians(8)),
+                                                 abs=0.1)  # N_rear(0) is zero to 0.05 N
+    # the floating hull and the touching one are the same hull: continuous at the toe (the controls, and what
+    # follows from them, need not be: the phases' control polynomials are not linked)
+    for name in ("draft", "buoyancy", "R", "immersion", "N_front"):
+        assert water_out[name][-1] == pytest.approx(tr_out[name][0], rel=1e-6, abs=1e-6), name
+    # afloat far out the hull floats level at its Archimedes draft, all its weight on the buoyancy
+    assert water_out["buoyancy"][0] == pytest.approx(vehicle.weight_N, rel=1e-9)
+    # a wheeled amphibian's speed at the toe (issue: below 11 km/h; it was 16.3 km/h within 10 m)
+    assert 3.6 * water_out["v"][-1] < 11.0 and 3.6 * water_out["v"].max() < 11.0
+    # the validity list is always there; this hull is outside Holtrop-Mennen's L/B and B/T
+    assert {(e["model"], e["quantity"]) for e in res.validity} >= {("holtrop_bluff", "L/B"), ("holtrop_bluff", "B/T")}
 
 
 @pytest.mark.slow
@@ -60,12 +74,16 @@ def test_traction_limit_binds_on_a_low_friction_ramp():
     problem, vehicle, res, _ = solve_problem("min_time_egress", values={"friction": 0.35})
     land = res.outputs[2]
     assert res.status == "optimal"
-    # adhesion-limited at every collocation point but the terminal one, whose control the time does not need
-    # (within 0.1 %: near the end the regularisation trades a fraction of a newton) and well below the
-    # motor's torque-limited 1648 N, so adhesion, not the motor, is what binds
-    np.testing.assert_allclose(land["F_wheel"][1:-1], land["F_traction_max"][1:-1], rtol=1e-3)
-    assert np.median(np.abs(land["F_wheel"][1:-1] / land["F_traction_max"][1:-1] - 1)) < 1e-5
-    assert land["T_wheel"][1:-1].max() < 0.99 * vehicle.max_torque_nm
+    # at the foot of the ramp the propeller, still dipping, shares the motor's power with the wheels; once it is
+    # out of the water (immersion < 2 %) the climb is adhesion-limited at every collocation point but the terminal
+    # one, whose control the time does not need (within 0.1 %: near the end the regularisation trades a fraction of
+    # a newton), and well below the motor's torque-limited 1648 N, so adhesion, not the motor, is what binds
+    dry = np.flatnonzero(land["immersion"][:-1] < 0.02)
+    dry = dry[dry > 0]
+    assert dry.size > 10 and land["thrust_net"][:dry[0]].max() > 100.0
+    np.testing.assert_allclose(land["F_wheel"][dry], land["F_traction_max"][dry], rtol=1e-3)
+    assert np.median(np.abs(land["F_wheel"][dry] / land["F_traction_max"][dry] - 1)) < 1e-5
+    assert land["T_wheel"][dry].max() < 0.99 * vehicle.max_torque_nm
     # hand check of the limit: mu * N_rear on a static 8 deg ramp
     import math
     th = math.radians(8.0)

@@ -128,13 +128,15 @@ def axle_loads(weight_N: Any, buoyancy_N: Any, draft_m: Any, slipway_angle_rad: 
     return front, on_wheels * ca.cos(slipway_angle_rad) - front
 
 
-def toe_draft(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, iterations: int = 12) -> Any:
+def toe_draft(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, iterations: int = 8) -> Any:
     """Stern draft at the slipway toe d_max (m), eq (22) with phi = 0.
 
     ``fitted``: the paper's values, d_ref (m/860)^a (sin(theta)/sin 20)^b (0.685 m quoted at 860 kg, 20 deg);
     ``archimedes``: rho g V_c(d) = m g (Newton on the flared wedge; closed form for beta = 0);
     ``touchdown``: the rear axle's load is zero, ``B(d) (cos - a_B(d)/L) = W (cos - a_G/L)`` (Newton from the
     draft whose buoyancy carries the static rear share; with ``buoyancy_centre = cg`` it is Archimedes').
+    ``iterations`` Newton steps for touchdown (half as many for Archimedes): converged to round-off wherever the
+    toe wedge fits the hull (checked for 3-45 deg, 300-3000 kg, 0-20 deg flare); an NLP evaluates them symbolically.
     """
     if options.toe_draft == "fitted":
         return (vehicle.paper_toe_draft_m
@@ -283,8 +285,8 @@ def wedge_hull(draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: Mode
         form=water.hull_afloat(vehicle, transom_scales=True))
 
 
-def transition_hydrodynamics(distance_m: Any, speed: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any,
-                             options: ModelOptions, at_toe: Toe | None = None) -> dict[str, Any]:
+def transition_hydrodynamics(speed: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions,
+                             distance_m: Any = 0.0, at_toe: Toe | None = None) -> dict[str, Any]:
     """Buoyancy and hydrodynamic resistance on the slipway at ``distance_m`` (m), per ``toe_contact``.
 
     Returns geometry (``L_wl``, ``B_wl``, ``V_c``, ``S``, ``A_M``), ``buoyancy`` (N), the resistance

@@ -194,7 +194,7 @@ def wave_speed_factor(h: HullForm, froude: Any, version: str = "1984") -> Any:
     interpolation ``R_W(0.40) + (10 Fn - 4) (R_W(0.55) - R_W(0.40)) / 1.5`` of the two formulas' values
     at Fn = 0.40 and 0.55. Fn is floored at 0.02, where the factor is already below 1e-20.
     """
-    fn = smax(froude, 0.02, 1e-3)
+    fn = smax(froude, 0.02, 1e-5)
     low, high = _wave_branches(h, fn, version)
     low_40, _ = _wave_branches(h, 0.40, version)
     _, high_55 = _wave_branches(h, 0.55, version)
@@ -220,7 +220,7 @@ def bulb_resistance(h: HullForm, speed: Any, rho: Any, gravity: Any = 9.81) -> A
     """Additional pressure resistance of the bulb near the surface R_B (N), 0 without a bulb."""
     abt = h.bulb_area_m2
     tf, hb = h.forward_draft_m, h.bulb_centre_m
-    pb = 0.56 * ca.sqrt(abt) / (tf - 1.5 * hb)
+    pb = smax(0.56 * ca.sqrt(abt) / (tf - 1.5 * hb), 1e-3)  # no bulb: exp(-3 / P_B^2) = 0
     fni = speed / ca.sqrt(gravity * (tf - hb - 0.25 * ca.sqrt(abt)) + 0.15 * speed**2)
     return 0.11 * ca.exp(-3.0 * pb**-2) * fni**3 * abt**1.5 * rho * gravity / (1.0 + fni**2)
 
