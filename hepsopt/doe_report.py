@@ -137,7 +137,8 @@ def _validity_lines(rows: list[dict[str, Any]], factors: list[str]) -> list[str]
             seen.setdefault((e["model"], e["quantity"]), []).append((e, r))
     if not seen:
         return ["Every empirical model stayed inside its range of validity at every point."]
-    out = ["| model | quantity | range | points outside | worst value | at | where |", "|---|---|---|---:|---:|---|---|"]
+    out = ["| model | quantity | range | points outside | worst value | at | where |",
+           "|---|---|---|---:|---:|---|---|"]
     for (model, quantity), hits in seen.items():
         e, r = max(hits, key=lambda h: max(h[0]["range"][0] - h[0]["value"], h[0]["value"] - h[0]["range"][1]))
         at = ", ".join(f"{n} = {_fmt(float(r[n]))}" for n in factors)

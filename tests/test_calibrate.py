@@ -46,8 +46,12 @@ def test_tolerance_use_is_the_worst_criterion_over_its_tolerance():
     transition = GROUPS[0]
     rel = {"table2.a": 0.05, "table2.b": -0.09, "table6.a": 0.03, "table3.a": 0.01, "table3.b": -0.05,
            "table4.a": 0.0, "table5.a": 0.02}
-    # table2 max 0.09/0.10 = 0.9; table6 0.03/0.06 = 0.5; table3 mean 0.03/0.03 = 1.0; table5 0.02/0.03
-    assert tolerance_use(transition, rel) == pytest.approx(1.0)
+    # the agreed tolerances: table2 max 0.09/0.10 = 0.9; table6 0.03/0.06 = 0.5; table3 mean 0.03/0.03 = 1.0;
+    # table5 mean 0.02/0.03; and REPRODUCTION.md's maxima: table2 0.09/0.090 = 1.0, table3 0.05/0.032 = 1.5625,
+    # table5 0.02/0.016 = 1.25, table6 0.03/0.053
+    assert tolerance_use(transition, rel) == pytest.approx(1.5625)
     rel["table3.b"] = -0.01
-    assert tolerance_use(transition, rel) == pytest.approx(0.9)
+    assert tolerance_use(transition, rel) == pytest.approx(1.25)
+    rel["table5.a"] = 0.01
+    assert tolerance_use(transition, rel) == pytest.approx(1.0)  # table2's max at both its bounds
     assert math.isnan(tolerance_use(GROUPS[1], rel))

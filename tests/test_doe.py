@@ -171,7 +171,8 @@ def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_pat
     assert len(entries) == 3 and all(e >= {("holtrop_bluff", "L/B"), ("holtrop_bluff", "B/T")} for e in entries)
     write_reports(tmp_path / "a")
     summary = (tmp_path / "a" / "summary.md").read_text()
-    assert "## Validity of the empirical models" in summary and "| holtrop_bluff | L/B | 3.9 to 9.5 | 3 of 3 |" in summary
+    assert "## Validity of the empirical models" in summary
+    assert "| holtrop_bluff | L/B | 3.9 to 9.5 | 3 of 3 |" in summary
 
 
 @pytest.mark.slow

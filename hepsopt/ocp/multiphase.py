@@ -156,7 +156,7 @@ class NLPResult:
 #: IPOPT defaults: a tight tolerance, and "acceptable" once the objective has stopped moving with the
 #: constraints met (degenerate multipliers where two limits bind together stall the dual residual)
 DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-5, "acceptable_iter": 5, "acceptable_constr_viol_tol": 1e-9,
-                 "acceptable_obj_change_tol": 1e-10, "max_iter": 1000, "print_level": int(__import__("os").environ.get("HEPSOPT_IPOPT_PRINT", "0")), "sb": "yes",
+                 "acceptable_obj_change_tol": 1e-10, "max_iter": 1000, "print_level": 0, "sb": "yes",
                  "mu_strategy": "adaptive"}
 #: a start from a good primal guess without multipliers (a refined mesh, a nearby parameter)
 PRIMAL_IPOPT = {"mu_init": 1e-5, "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8,
