@@ -20,6 +20,11 @@ from .physics.powertrain import envelope_wheel_force
 from .physics.smooth import select, smax, smin
 
 PHASES = ("land", "water", "transition")
+#: width (N) of the smoothed max(N_rear, 0) in the slipway's traction limit: 0.1 % of the weight, so an
+#: unloaded rear axle still "transmits" mu x 5 N, a negligible force that keeps the traction row of an NLP
+#: apart from the wheel torque's zero bound where the rear wheels touch down (two active rows on one
+#: variable make IPOPT's step singular)
+TRACTION_ONSET_N = 10.0
 
 
 def land_forces(v: Any, wheel_force: Any, vehicle: Any, grade_rad: Any, options: ModelOptions,
@@ -98,11 +103,11 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
                       options: ModelOptions, eps: float = 0.0) -> dict[str, Any]:
     """Eqs (22)-(26) on a slipway of angle theta at distance ``s`` from the toe.
 
-    Mechanical resistance F_c = F_f + F_i + k m a (rolling, buoyancy-corrected grade, inertia), the
+    Mechanical resistance F_c = F_f + F_i + 1.05 m a (rolling, buoyancy-corrected grade, inertia, eq 23), the
     hydrodynamic resistance R, the axle loads (per ``buoyancy_centre``; none on the rear axle while it floats
     during the pitch-up of ``first_contact``) and the traction limit, the acceleration (eq 26: with
-    ``inertia="literal"`` the 1.05 m a inside F_res makes the effective mass (1 + 1.05) m) and the
-    required power P_req = (F_c + R) v.
+    ``inertia="literal"`` the 1.05 m a inside F_res makes the effective mass (1 + k) m, k =
+    ``paper_inertia_factor``, about 1.05) and the required power P_req = (F_c + R) v.
     """
     at_toe = slipway.toe(slipway_angle_rad, vehicle, options)
     d_max = at_toe.draft_m
@@ -140,8 +145,10 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
     r_parts = sum(val for key, val in hydro.items() if key.startswith("R_") and key != "R_T")
     out = {"draft": d, "d_max": d_max, "stern_depth": depth, "F_wheel": wheel_force, "thrust": thrust, "F_f": f_f,
            "F_i": f_i, "F_c": f_c, "N_front": n_f, "N_rear": n_r,
-           # a wheel that carries no load transmits nothing (N_r is zero at the touchdown toe, to round-off)
-           "F_traction_max": land.traction_limit(smax(n_r, 0.0, eps), vehicle.friction), "accel": accel,
+           # a wheel that carries no load transmits nothing: at the touchdown toe N_r is zero, and the traction
+           # limit's onset is smoothed over TRACTION_ONSET_N (so the limit and the zero torque bound never meet)
+           "F_traction_max": land.traction_limit(smax(n_r, 0.0, TRACTION_ONSET_N), vehicle.friction),
+           "accel": accel,
            "P_req": (f_c + hydro["R"]) * v, "P_wheel": wheel_force * v,
            "P_dissipated": (f_f + r_parts) * v, "P_grade": f_i * v}
     out.update(hydro)

@@ -125,8 +125,15 @@ def test_cli_solve_paper_transition_writes_solution_csv_and_plots(tmp_path):
     r = _run("solve", "paper_transition", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     data = json.loads((tmp_path / "solution.json").read_text())
-    for key in ("status", "objective", "final_time_s", "energy_J", "phases", "verification", "timing", "iterations"):
+    for key in ("status", "objective", "final_time_s", "energy_J", "phases", "verification", "timing", "iterations",
+                "validity"):
         assert key in data
+    # the hull is outside Holtrop-Mennen's L/B and B/T: listed in solution.json, one warning line each on stderr
+    assert {(e["model"], e["quantity"]) for e in data["validity"]} == {("holtrop_bluff", "L/B"),
+                                                                      ("holtrop_bluff", "B/T")}
+    assert all(set(e) >= {"model", "quantity", "value", "range", "where"} for e in data["validity"])
+    warnings = [line for line in r.stderr.splitlines() if line.startswith("hepsopt: warning:")]
+    assert len(warnings) == 2 and any("L/B = 2.28" in w for w in warnings)
     assert data["status"] == "optimal" and data["verification"]["max_rel_error"] < 1e-4
     assert data["timing"]["build_s"] > 0 and data["timing"]["solve_s"] > 0
     assert data["phases"][0]["trajectory"]["s"][-1] == pytest.approx(data["phases"][1]["trajectory"]["s"][0])

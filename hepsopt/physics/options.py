@@ -25,7 +25,8 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
     "wetted_surface_beam": (("printed", "consistent"),
                             "S_BH printed with 1.5043; R_F and R_A use C_M*B = 1.701"),
     "transom": (("paper", "holtrop"),
-                "R_TR = 1/2 rho A_M V^2 (C_6 = 1 on the midship area) or Holtrop-Mennen c6 on the transom"),
+                "R_TR = 1/2 rho A_M V^2 (C_6 = 1 on the midship area: physically a bluff-body drag with C_D = 1, "
+                "not a transom term) or Holtrop-Mennen c6 on the immersed transom"),
     "wave_resistance": (("frozen", "speed_dependent"),
                         "R_W = 267 d^2/sin(theta) acts at zero speed; Holtrop-Mennen speed factor instead"),
     "inertia": (("literal", "once"),

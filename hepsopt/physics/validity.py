@@ -10,7 +10,6 @@ happened. The check travels with the result (a ``validity`` list), never as a pr
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -113,8 +112,3 @@ def warn(entries: Iterable[dict[str, Any]], stream: Any = None) -> int:
     for e in merged:
         print(f"hepsopt: warning: {describe(e)}: the model is used outside its range of validity", file=stream)
     return len(merged)
-
-
-def finite(entries: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The entries with NaN values dropped (a quantity undefined at some node, e.g. a draft of zero)."""
-    return [e for e in entries if math.isfinite(e["value"])]
