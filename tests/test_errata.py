@@ -125,5 +125,8 @@ def test_transition_traction_and_traction_limit(vehicle):
     f = tf(vehicle, CONSISTENT, s=1.5, v=0.5, theta=20 * DEG)
     assert env <= f["F_traction_max"] * (1 + 1e-12)
     slippery = vehicle.replace(friction=0.1)
+    n_rear = tf(slippery, CONSISTENT, s=1.5, v=0.5, theta=20 * DEG)["N_rear"]
+    onset = phases.TRACTION_ONSET_N  # max(N_rear, 0) smoothed over 10 N
     assert phases.transition_envelope(1.5, 0.5, slippery, 20 * DEG, CONSISTENT) == pytest.approx(
-        0.1 * tf(slippery, CONSISTENT, s=1.5, v=0.5, theta=20 * DEG)["N_rear"])
+        0.1 * 0.5 * (n_rear + math.sqrt(n_rear**2 + onset**2)), rel=1e-12)
+    assert phases.transition_envelope(1.5, 0.5, slippery, 20 * DEG, CONSISTENT) == pytest.approx(0.1 * n_rear, rel=1e-5)
