@@ -11,6 +11,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from ..errors import InputError
+from .water import load_resistance_table
 
 #: option -> (allowed choices, one-line description)
 CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
@@ -102,8 +103,6 @@ class ModelOptions:
         if self.water_resistance == "table":
             if not self.resistance_table:
                 raise InputError("model option water_resistance = table needs resistance_table = a CSV path")
-            from .water import load_resistance_table
-
             load_resistance_table(self.resistance_table)
         if self.buoyancy_centre == "centroid" and self.toe_draft != "touchdown":
             raise InputError(f"model option buoyancy_centre = centroid needs toe_draft = touchdown (got "

@@ -31,10 +31,10 @@ from typing import Any
 
 import casadi as ca
 
-from . import water
+from . import land, water
 from .options import ModelOptions
 from .smooth import select, smax
-from .validity import Range
+from .validity import Range, outputs
 
 #: eq (25)'s S_BH beam term as printed (the other terms use C_M*B = 1.701)
 PRINTED_SBH_BEAM_M = 1.5043
@@ -117,8 +117,6 @@ def axle_loads(weight_N: Any, buoyancy_N: Any, draft_m: Any, slipway_angle_rad: 
     (:func:`hepsopt.physics.land.axle_loads`). ``centroid``: moments about the rear contact,
     ``N_f L = W (x_G cos - h sin) - B a_B`` (a_B the wedge centroid's arm), ``N_r = (W - B) cos - N_f``.
     """
-    from . import land
-
     on_wheels = smax(weight_N - buoyancy_N, 0.0, eps)
     if options.buoyancy_centre == "cg":
         return land.axle_loads(on_wheels, slipway_angle_rad, vehicle.front_axle_fraction, vehicle.cg_height_m,
@@ -282,7 +280,7 @@ def wedge_hull(draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: Mode
         length_m=L, beam_m=B, draft_m=d, volume_m3=_volume_factor(vehicle, options) * B * L * d,
         wetted_area_m2=L * (B + d), section_area_m2=vehicle.midship_coefficient * B * d,
         transom_area_m2=vehicle.transom_area_m2 * d / water.design_draft_m(vehicle),
-        form=water.hull_afloat(vehicle, transom_scales=True))
+        form=water.level_hull(vehicle, options).form)
 
 
 def transition_hydrodynamics(speed: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions,
@@ -314,7 +312,5 @@ def validity_quantities(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, o
                         draft_at_toe_m: Any) -> dict:
     """The slipway model's validity outputs: the angle (deg) and the toe wedge's waterline over the hull length."""
     ratio = waterline_length(draft_at_toe_m, slipway_angle_rad, options) / vehicle.hull_waterline_length_m
-    from .validity import outputs
-
     return outputs(SLIPWAY_RANGES, {"angle_deg": slipway_angle_rad * (180.0 / math.pi) + 0.0 * distance_m,
                                     "L_wl/L_hull": ratio + 0.0 * distance_m})

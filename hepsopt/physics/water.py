@@ -35,7 +35,7 @@ import casadi as ca
 import numpy as np
 
 from .smooth import select, smax, smin
-from .validity import Range
+from .validity import Range, outputs
 
 #: The data base of the Holtrop-Mennen regression (Holtrop 1984, Table 1, all ship types together).
 HOLTROP_MENNEN_RANGES: tuple[Range, ...] = (
@@ -435,8 +435,6 @@ def hull_resistance(hull: ImmersedHull, speed: Any, vehicle: Any, options: Any) 
     ``transom = paper``: R_TR = 1/2 rho A_x V^2 (C_6 = 1 on the midship area). Also returns ``S`` and the
     validity outputs of the model used.
     """
-    from .validity import outputs
-
     rho, nu, g = vehicle.water_density_kg_m3, vehicle.kinematic_viscosity_m2_s, vehicle.gravity_m_s2
     form = hull.form
     v2 = speed**2
