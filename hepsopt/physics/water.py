@@ -250,27 +250,37 @@ def holtrop_mennen(h: HullForm, speed: Any, rho: Any, nu: Any, gravity: Any = 9.
     (eq 25, 850.5 d V^2) have it. Returns ``R_F`` (with form factor), ``R_F0`` (without), ``R_APP``,
     ``R_W``, ``R_B``, ``R_TR``, ``R_A``, ``R_T``, plus ``S``, ``C_F``, ``C_A`` and ``form_factor``.
     """
-    v2 = speed**2
-    S = wetted_surface_m2(h)
-    cf = ittc57_cf(speed * h.length_m / nu)
-    k1 = form_factor(h, version)
-    rf0 = 0.5 * rho * v2 * S * cf
-    rapp = 0.5 * rho * v2 * h.appendage_area_m2 * h.appendage_form_factor * cf
-    rw = rho * gravity * h.volume_m3 * wave_speed_factor(h, froude_number(speed, h.length_m, gravity), version)
-    rb = bulb_resistance(h, speed, rho, gravity)
-    if transom == "paper":
-        rtr = 0.5 * rho * v2 * h.midship_coefficient * h.beam_m * h.draft_m
-    elif transom == "holtrop":
-        rtr = 0.5 * rho * v2 * h.transom_area_m2 * transom_c6(
-            speed, h.transom_area_m2, h.beam_m, h.waterplane_coefficient)
-    else:
+    if transom not in ("holtrop", "paper"):
         raise ValueError(f"transom must be 'holtrop' or 'paper', got {transom!r}")
-    _, c2 = bulb_coefficients(h)
-    ca_ = correlation_allowance(h.length_m, h.block_coefficient, h.forward_draft_m, c2)
-    ra = 0.5 * rho * v2 * S * ca_
-    total = rf0 * k1 + rapp + rw + rb + rtr + ra
-    return {"R_F": rf0 * k1, "R_F0": rf0, "R_APP": rapp, "R_W": rw, "R_B": rb, "R_TR": rtr, "R_A": ra,
-            "R_T": total, "S": S, "C_F": cf, "C_A": ca_, "form_factor": k1}
+    out = _holtrop_terms(ImmersedHull.level(h), speed, rho, nu, gravity, transom, version)
+    out["R_T"] = sum(out[n] for n in ("R_F", "R_APP", "R_W", "R_B", "R_TR", "R_A"))
+    return out
+
+
+def _holtrop_terms(hull: ImmersedHull, speed: Any, rho: Any, nu: Any, gravity: Any, transom: str,
+                   version: str) -> dict[str, Any]:
+    """Holtrop-Mennen's terms for an immersed hull, the regressions (1 + k1, C_A, the wave factor, bulb,
+    appendages) from its level ``form``; the volume-bound terms (R_W, R_B, R_APP) follow the immersed volume."""
+    form = hull.form
+    v2 = speed**2
+    cf = ittc57_cf(speed * hull.length_m / nu)
+    k1 = form_factor(form, version)
+    _, c2 = bulb_coefficients(form)
+    c_a = correlation_allowance(form.length_m, form.block_coefficient, form.forward_draft_m, c2)
+    share = hull.volume_m3 / form.volume_m3
+    rf0 = 0.5 * rho * v2 * hull.wetted_area_m2 * cf
+    if transom == "paper":
+        rtr = 0.5 * rho * v2 * hull.section_area_m2
+    else:
+        rtr = 0.5 * rho * v2 * hull.transom_area_m2 * transom_c6(speed, hull.transom_area_m2, hull.beam_m,
+                                                                 form.waterplane_coefficient)
+    return {"R_F": rf0 * k1, "R_F0": rf0,
+            "R_APP": 0.5 * rho * v2 * form.appendage_area_m2 * form.appendage_form_factor * cf * share,
+            "R_W": rho * gravity * hull.volume_m3 * wave_speed_factor(
+                form, froude_number(speed, form.length_m, gravity), version),
+            "R_B": bulb_resistance(form, speed, rho, gravity) * share, "R_TR": rtr,
+            "R_A": 0.5 * rho * v2 * hull.wetted_area_m2 * c_a, "S": hull.wetted_area_m2, "C_F": cf, "C_A": c_a,
+            "form_factor": k1}
 
 
 def hull_form_ratios(h: HullForm, speed: Any, gravity: Any = 9.81) -> dict[str, Any]:
@@ -402,6 +412,12 @@ class ImmersedHull:
     _FIELDS = ("length_m", "beam_m", "draft_m", "volume_m3", "wetted_area_m2", "section_area_m2", "transom_area_m2")
 
     @staticmethod
+    def level(h: HullForm) -> ImmersedHull:
+        """The level hull ``h`` itself: wetted area eq (12), the section C_M B T facing the flow."""
+        return ImmersedHull(h.length_m, h.beam_m, h.draft_m, h.volume_m3, wetted_surface_m2(h),
+                            h.midship_coefficient * h.beam_m * h.draft_m, h.transom_area_m2, h)
+
+    @staticmethod
     def blend(a: ImmersedHull, b: ImmersedHull, w: Any) -> ImmersedHull:
         """(1 - w) a + w b field by field (``a``'s form)."""
         return dataclasses.replace(a, **{f: (1.0 - w) * getattr(a, f) + w * getattr(b, f)
@@ -420,9 +436,7 @@ def level_hull(vehicle: Any, options: Any) -> ImmersedHull:
     Wetted area eq (12); the section facing the flow C_M B T; the transom area follows the draft.
     """
     mass = vehicle.hull_design_mass_kg if options.water_draft == "fixed" else vehicle.mass_kg
-    h = hull_afloat(vehicle, mass, transom_scales=True)
-    return ImmersedHull(h.length_m, h.beam_m, h.draft_m, h.volume_m3, wetted_surface_m2(h),
-                        h.midship_coefficient * h.beam_m * h.draft_m, h.transom_area_m2, h)
+    return ImmersedHull.level(hull_afloat(vehicle, mass, transom_scales=True))
 
 
 def hull_resistance(hull: ImmersedHull, speed: Any, vehicle: Any, options: Any) -> dict[str, Any]:
@@ -437,7 +451,6 @@ def hull_resistance(hull: ImmersedHull, speed: Any, vehicle: Any, options: Any) 
     """
     rho, nu, g = vehicle.water_density_kg_m3, vehicle.kinematic_viscosity_m2_s, vehicle.gravity_m_s2
     form = hull.form
-    v2 = speed**2
     zero = 0.0 * speed
     names = ("R_F", "R_APP", "R_W", "R_B", "R_TR", "R_A", "R_bluff", "R_table")
     out: dict[str, Any] = dict.fromkeys(names, zero)
@@ -448,22 +461,11 @@ def hull_resistance(hull: ImmersedHull, speed: Any, vehicle: Any, options: Any) 
         out["R_table"] = table(speed) * scale
         out.update(outputs(TABLE_RANGES, {"V/V_max": speed / table.speed_range[1]}))
     else:
-        version = options.holtrop_version
-        cf = ittc57_cf(speed * hull.length_m / nu)
-        _, c2 = bulb_coefficients(form)
-        c_a = correlation_allowance(form.length_m, form.block_coefficient, form.forward_draft_m, c2)
-        share = hull.volume_m3 / form.volume_m3
-        out["R_F"] = 0.5 * rho * v2 * hull.wetted_area_m2 * cf * form_factor(form, version)
-        out["R_A"] = 0.5 * rho * v2 * hull.wetted_area_m2 * c_a
-        out["R_APP"] = 0.5 * rho * v2 * form.appendage_area_m2 * form.appendage_form_factor * cf * share
-        if options.transom == "paper":
-            out["R_TR"] = 0.5 * rho * v2 * hull.section_area_m2
-        else:
-            out["R_TR"] = 0.5 * rho * v2 * hull.transom_area_m2 * transom_c6(
-                speed, hull.transom_area_m2, hull.beam_m, form.waterplane_coefficient)
+        terms = _holtrop_terms(hull, speed, rho, nu, g, "paper" if options.transom == "paper" else "holtrop",
+                               options.holtrop_version)
+        out.update({n: terms[n] for n in ("R_F", "R_APP", "R_TR", "R_A")})
         if options.water_resistance == "holtrop_mennen":
-            out["R_W"] = rho * g * hull.volume_m3 * wave_speed_factor(form, ratios["Fn"], version)
-            out["R_B"] = bulb_resistance(form, speed, rho, g) * share
+            out.update({n: terms[n] for n in ("R_W", "R_B")})
             out.update(outputs(HOLTROP_MENNEN_RANGES, ratios))
         else:
             out["R_bluff"] = bluff_drag(speed, hull.section_area_m2, vehicle.bluff_drag_coefficient, rho)
