@@ -270,7 +270,13 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
         else:
             cache = _STATE.solved.setdefault(cfg, []) if config.warm_start else None
             start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
-            res = solver.solve(vehicle, problem, warm=False, start=start)
+            try:
+                res = solver.solve(vehicle, problem, warm=False, start=start)
+            except SolverError:
+                # the worker's NLPs are scaled from its first point; where IPOPT fails on them, solve this point
+                # as a single solve does, on NLPs scaled from its own envelope law
+                fresh = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
+                res = fresh.solve(vehicle, problem)
             if cache is not None:
                 cache.append((z, res))
                 del cache[:-WARM_CACHE]
