@@ -79,8 +79,7 @@ def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
 
 
 def _wedge_ratio(vehicle: Vehicle, angle_rad: float, options: ModelOptions) -> float:
-    d_toe = float(slipway.toe_draft(angle_rad, vehicle, options))
-    return float(slipway.waterline_length(d_toe, angle_rad, options)) / vehicle.hull_waterline_length_m
+    return float(slipway.toe_wedge_ratio(slipway.toe_draft(angle_rad, vehicle, options), angle_rad, vehicle, options))
 
 
 def _check_wedge_fits(vehicle: Vehicle, problem: Problem, options: ModelOptions) -> None:

@@ -308,9 +308,14 @@ def transition_hydrodynamics(speed: Any, draft_m: Any, slipway_angle_rad: Any, v
     return out
 
 
+def toe_wedge_ratio(draft_at_toe_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions) -> Any:
+    """The toe wedge's waterline length over the hull's (the wedge model needs it <= 1)."""
+    return waterline_length(draft_at_toe_m, slipway_angle_rad, options) / vehicle.hull_waterline_length_m
+
+
 def validity_quantities(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, options: ModelOptions,
                         draft_at_toe_m: Any) -> dict:
     """The slipway model's validity outputs: the angle (deg) and the toe wedge's waterline over the hull length."""
-    ratio = waterline_length(draft_at_toe_m, slipway_angle_rad, options) / vehicle.hull_waterline_length_m
+    ratio = toe_wedge_ratio(draft_at_toe_m, slipway_angle_rad, vehicle, options)
     return outputs(SLIPWAY_RANGES, {"angle_deg": slipway_angle_rad * (180.0 / math.pi) + 0.0 * distance_m,
                                     "L_wl/L_hull": ratio + 0.0 * distance_m})
