@@ -81,7 +81,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 def cmd_doe(args: argparse.Namespace) -> int:
     from .api import run_doe
+    from .doe import Store
     from .doe_report import write_reports
+    from .physics.validity import warn
 
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers {args.workers}: allowed >= 1")
@@ -107,9 +109,6 @@ def cmd_doe(args: argparse.Namespace) -> int:
         mu = f"{b['friction_min']:.3f}" if b["friction_min"] is not None else "none"
         print(f"least friction at {b['slipway_angle_deg']:g} deg{group}: {mu} ({b['status']})")
     paths = write_reports(out)
-    from .doe import Store
-    from .physics.validity import warn
-
     with Store(out / "doe.sqlite") as store:
         warn(e for r in store.rows() for e in r["validity"])
     print(f"wrote {out}/doe.sqlite, " + ", ".join(p.name for p in paths))
