@@ -10,6 +10,7 @@ happened. The check travels with the result (a ``validity`` list), never as a pr
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
@@ -40,6 +41,7 @@ def outputs(ranges: Iterable[Range], values: dict[str, Any]) -> dict[str, Any]:
     return {r.output_name: values[r.quantity] for r in ranges if r.quantity in values}
 
 
+@functools.cache
 def _registry() -> dict[str, Range]:
     from .propeller import PROPELLER_RANGES
     from .slipway import SLIPWAY_RANGES
