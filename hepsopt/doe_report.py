@@ -129,7 +129,7 @@ def _fmt(v: Any, digits: int = 4) -> str:
 
 def _validity_lines(rows: list[dict[str, Any]], factors: list[str]) -> list[str]:
     """Per model quantity that left its range: the points where it did and the worst of them."""
-    from .physics.validity import describe
+    from .physics.validity import excess, where_text
 
     seen: dict[tuple[str, str], list[tuple[dict[str, Any], dict[str, Any]]]] = {}
     for r in rows:
@@ -140,11 +140,10 @@ def _validity_lines(rows: list[dict[str, Any]], factors: list[str]) -> list[str]
     out = ["| model | quantity | range | points outside | worst value | at | where |",
            "|---|---|---|---:|---:|---|---|"]
     for (model, quantity), hits in seen.items():
-        e, r = max(hits, key=lambda h: max(h[0]["range"][0] - h[0]["value"], h[0]["value"] - h[0]["range"][1]))
+        e, r = max(hits, key=lambda h: excess(h[0]))
         at = ", ".join(f"{n} = {_fmt(float(r[n]))}" for n in factors)
-        where = describe(e).rsplit("(", 1)[1].rstrip(")")
         out.append(f"| {model} | {quantity} | {e['range'][0]:g} to {e['range'][1]:g} | {len(hits)} of {len(rows)} | "
-                   f"{e['value']:.4g} | {at} | {where} |")
+                   f"{e['value']:.4g} | {at} | {where_text(e)} |")
     return out
 
 

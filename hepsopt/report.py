@@ -32,15 +32,14 @@ def _fmt(x: float) -> str:
 
 def validity_lines(entries: list[dict]) -> list[str]:
     """A Markdown table of validity entries (or the sentence that there are none)."""
-    from .physics.validity import describe
+    from .physics.validity import where_text
 
     if not entries:
         return ["Every empirical model stayed inside its range of validity."]
     lines = ["| model | quantity | worst value | range | where | range's source |", "|---|---|---|---|---|---|"]
     for e in entries:
-        where = describe(e).rsplit("(", 1)[1].rstrip(")")
         lines.append(f"| {e['model']} | {e['quantity']} | {e['value']:.4g} | {e['range'][0]:g} to {e['range'][1]:g} | "
-                     f"{where} | {e['source']} |")
+                     f"{where_text(e)} | {e['source']} |")
     return lines
 
 

@@ -80,13 +80,15 @@ def assess(phase: str, series: dict[str, np.ndarray], t: np.ndarray | None = Non
     return entries
 
 
+def excess(entry: dict[str, Any]) -> float:
+    """How far an entry's value lies outside its range (in the quantity's unit)."""
+    low, high = entry["range"]
+    return max(low - entry["value"], entry["value"] - high)
+
+
 def merge(entries: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """One entry per (model, quantity): the worst over all the given entries, in first-seen order."""
     best: dict[tuple[str, str], dict[str, Any]] = {}
-
-    def excess(e: dict[str, Any]) -> float:
-        low, high = e["range"]
-        return max(low - e["value"], e["value"] - high)
     for e in entries:
         key = (e["model"], e["quantity"])
         if key not in best or excess(e) > excess(best[key]):
@@ -94,15 +96,20 @@ def merge(entries: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     return list(best.values())
 
 
-def describe(entry: dict[str, Any]) -> str:
-    """One line: ``holtrop_mennen Fn = 0.62 outside [0, 0.45] (water, t = 3.2 s, s = -4.1 m)``."""
+def where_text(entry: dict[str, Any]) -> str:
+    """Where the worst value was: ``water, t = 3.2 s, s = -4.1 m`` (the replay case instead of the phase)."""
     w = entry["where"]
     units = {"t_s": ("t", "s"), "s_m": ("s", "m")}
     at = [w.get("case", w["phase"])]
     at += [f"{units[k][0]} = {v:.3g} {units[k][1]}" for k, v in w.items() if k in units]
+    return ", ".join(at)
+
+
+def describe(entry: dict[str, Any]) -> str:
+    """One line: ``holtrop_mennen Fn = 0.62 outside [0, 0.45] (water, t = 3.2 s, s = -4.1 m)``."""
     low, high = entry["range"]
     return (f"{entry['model']} {entry['quantity']} = {entry['value']:.3g} outside [{low:g}, {high:g}] "
-            f"({', '.join(at)})")
+            f"({where_text(entry)})")
 
 
 def warn(entries: Iterable[dict[str, Any]], stream: Any = None) -> int:
