@@ -32,12 +32,16 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
             mode: str = "optimal", model: str | None = None, vehicle: str | None = None,
             values: dict[str, float] | None = None, out: str | Path | None = None, workers: int | None = None,
             scheduler: str | None = None, dask_local: int | None = None, timeout_s: float | None = None,
-            boundary: bool = True, progress: bool = True, warm_start: bool = False,
+            boundary: bool = True, progress: bool = True, warm_start: bool = False, retry_failed: bool = False,
             ) -> tuple[Path, SweepReport, list[dict]]:
     """Run (or resume) a sweep and its feasibility boundary; every argument checked before any work.
 
-    Returns (output folder, report, boundary rows). ``workers`` defaults to the number of cores;
-    ``warm_start``: see :class:`hepsopt.doe.SweepConfig`.
+    The arguments are ``hepsopt doe``'s flags, with its defaults: ``vary`` the ``--vary`` texts,
+    ``values`` the ``--set`` values by name, ``workers`` the number of processes (default: the cores;
+    a script needs no ``if __name__ == "__main__"`` guard), ``warm_start``: see
+    :class:`hepsopt.doe.SweepConfig`, ``retry_failed``: run the points that failed or timed out again.
+    Returns (output folder, report, boundary rows); ``report.interrupted`` after Ctrl-C (then the
+    boundary is what was stored before it).
     """
     path = str(find_problem(problem))
     fixed = tuple(sorted((values or {}).items()))
@@ -48,6 +52,9 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     folder = Path(out) if out else Path("results") / "doe" / spec.config.base_problem.name
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
     report = run_sweep(spec, folder, workers=n_workers, scheduler=scheduler, dask_local=dask_local,
-                       progress=progress)
-    rows = compute_boundary(spec, folder) if boundary and not report.interrupted else []
+                       progress=progress, retry_failed=retry_failed)
+    rows: list[dict] = []
+    if boundary and not report.interrupted:
+        rows, report.interrupted = compute_boundary(spec, folder, workers=n_workers, scheduler=scheduler,
+                                                    dask_local=dask_local, progress=progress)
     return folder, report, rows

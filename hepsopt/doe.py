@@ -19,13 +19,15 @@ import hashlib
 import itertools
 import json
 import math
+import multiprocessing as mp
 import os
 import sqlite3
 import sys
 import threading
 import time
+import types
 import warnings
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -33,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from . import mission
+from . import interrupt, mission
 from .errors import HepsoptError, InfeasibleError, InputError, SolverError
 from .problems import PROBLEM_FIELDS, Problem, check_problem_value, load_problem
 from .solution_report import peak_metrics
@@ -42,6 +44,10 @@ from .vehicle import FIELDS, check_value
 #: a factor that is not a field: the payload, mass = curb mass + payload
 PAYLOAD = "payload_kg"
 MODES = ("optimal", "replay")
+#: a point's status when it has a result: solved (mode optimal) or simulated (mode replay)
+SUCCESS = ("optimal", "simulated")
+#: statuses ``--retry-failed`` runs again
+RETRYABLE = ("failed", "timeout")
 DESIGNS = ("grid", "lhs", "sobol")
 #: the numbers recorded for every point (SI units)
 METRICS = ("objective", "final_time_s", "final_speed_m_s", "energy_J", "peak_power_W", "peak_traction_use",
@@ -215,7 +221,8 @@ class SweepConfig:
 
 @dataclass
 class PointResult:
-    """One point's outcome (SI units); ``status`` optimal | infeasible | failed | timeout | invalid."""
+    """One point's outcome (SI units); ``status`` optimal (solved) | simulated (mode replay) | infeasible |
+    failed | timeout | invalid. An interrupt is never a status: it raises :class:`KeyboardInterrupt`."""
 
     key: str
     inputs: dict[str, float]
@@ -245,8 +252,10 @@ def run_point(config: SweepConfig, point: dict[str, float], coords: list[float])
     """Solve (mode optimal) or replay (mode replay) one point; never raises for a known failure.
 
     ``coords``: the point's normalised coordinates, to find the nearest solved point for a warm start.
+    Ctrl-C raises :class:`KeyboardInterrupt` (whatever IPOPT made of it), so an interrupted point is
+    never recorded.
     """
-    with _STATE.lock:
+    with _STATE.lock, interrupt.guard():
         return _run_point(config, point, np.asarray(coords, float))
 
 
@@ -282,9 +291,10 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
                 del cache[:-WARM_CACHE]
             metrics = solve_metrics(res)
             entries = res.validity
-        status, message = "optimal", ""
-        if config.timeout_s is not None and time.perf_counter() - t0 > config.timeout_s:
-            status, message = "timeout", f"took {time.perf_counter() - t0:.1f} s > --timeout-s {config.timeout_s:g}"
+        status, message = ("simulated" if config.mode == "replay" else "optimal"), ""
+        solve_s = float(metrics.get("solve_s") or 0.0)
+        if config.timeout_s is not None and solve_s > config.timeout_s:
+            status, message = "timeout", f"the solver took {solve_s:.1f} s > --timeout-s {config.timeout_s:g}"
     except InfeasibleError as exc:
         status, message, metrics = "infeasible", str(exc), {}
     except SolverError as exc:
@@ -322,10 +332,10 @@ def replay_metrics(solver: Any, p: np.ndarray, validity: list[dict[str, Any]] | 
     if validity is not None:
         validity.extend(run.validity())
     outputs = []
-    for mp, traj in zip(solver.phases, run.trajectories, strict=True):
+    for phase, traj in zip(solver.phases, run.trajectories, strict=True):
         x = np.vstack([traj.states[n] for n in mission.STATES])
-        u = np.asarray(mp.policy(x, p))
-        outputs.append(dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)), strict=True)))
+        u = np.asarray(phase.policy(x, p))
+        outputs.append(dict(zip(phase.output_names, np.asarray(phase.outputs(x, u, p)), strict=True)))
     peaks = peak_metrics(outputs)
     last = run.trajectories[-1]
     return {"objective": run.final_time_s, "final_time_s": run.final_time_s, "final_speed_m_s": float(last.v[-1]),
@@ -340,10 +350,27 @@ class Store:
     """SQLite in the output folder (``doe.sqlite``): the sweep's configuration and one row per point,
     written and committed as soon as the point is finished."""
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, readonly: bool = False):
+        """Open (or create) the store; ``readonly``: open an existing one for reading only (a sweep in a
+        folder the user cannot write to can still be reported). An unusable file is an
+        :class:`InputError`."""
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(self.path)
+        try:
+            if readonly:
+                # a finished sweep in a read-only folder: SQLite cannot make its WAL index there, so read the
+                # file as immutable (nothing writes to it)
+                flags = "mode=ro" + ("" if os.access(self.path.parent, os.W_OK) else "&immutable=1")
+                self.db = sqlite3.connect(f"{self.path.resolve().as_uri()}?{flags}", uri=True)
+                self.db.execute("SELECT count(*) FROM points")
+                return
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.db = sqlite3.connect(self.path)
+            self._create()
+        except (sqlite3.Error, OSError) as exc:
+            raise InputError(f"{self.path}: cannot {'read' if readonly else 'write'} the sweep database ({exc})"
+                             ) from None
+
+    def _create(self) -> None:
         self.db.execute("PRAGMA journal_mode=WAL")
         self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
         cols = ", ".join(f"{m} REAL" for m in METRICS)
@@ -365,9 +392,9 @@ class Store:
                             [(k, json.dumps(v, default=str)) for k, v in values.items()])
         self.db.commit()
 
-    def done_keys(self) -> set[str]:
-        """Keys of the points already recorded."""
-        return {r[0] for r in self.db.execute("SELECT key FROM points")}
+    def done_keys(self, again: tuple[str, ...] = ()) -> set[str]:
+        """Keys of the points already recorded, less those whose status is in ``again``."""
+        return {r[0] for r in self.db.execute("SELECT key, status FROM points") if r[1] not in again}
 
     def add(self, result: PointResult, seq: int) -> None:
         """Record one point (and commit)."""
@@ -391,18 +418,17 @@ class Store:
             out.append(r)
         return out
 
-    def set_boundary(self, rows: list[dict[str, Any]]) -> None:
-        """Replace the feasibility boundary table."""
-        self.db.execute("DELETE FROM boundary")
-        self.db.executemany("INSERT INTO boundary VALUES (?, ?, ?, ?, ?, ?)",
-                            [(json.dumps([r["slipway_angle_deg"], r["group_value"]]), r["slipway_angle_deg"],
-                              r["group_value"], r["friction_min"], r["status"], r["evaluations"]) for r in rows])
+    def add_boundary(self, row: dict[str, Any]) -> None:
+        """Record one bisection of the feasibility boundary (and commit)."""
+        self.db.execute("INSERT OR REPLACE INTO boundary VALUES (?, ?, ?, ?, ?, ?)",
+                        (boundary_key(row["slipway_angle_deg"], row["group_value"]), row["slipway_angle_deg"],
+                         row["group_value"], row["friction_min"], row["status"], row["evaluations"]))
         self.db.commit()
 
     def boundary(self) -> list[dict[str, Any]]:
-        """The feasibility boundary rows."""
-        cur = self.db.execute("SELECT slipway_angle_deg, group_value, friction_min, status, evaluations FROM boundary "
-                              "ORDER BY group_value, slipway_angle_deg")
+        """The feasibility boundary rows (each with its ``key``)."""
+        cur = self.db.execute("SELECT key, slipway_angle_deg, group_value, friction_min, status, evaluations "
+                              "FROM boundary ORDER BY group_value, slipway_angle_deg")
         names = [d[0] for d in cur.description]
         return [dict(zip(names, r, strict=True)) for r in cur]
 
@@ -421,38 +447,77 @@ class Store:
 Task = tuple[SweepConfig, dict[str, float], list[float]]
 
 
-def _serial(tasks: Iterable[Task]) -> Iterator[PointResult]:
-    for config, point, coords in tasks:
-        yield run_point(config, point, coords)
+def require_dask() -> None:
+    """Raise an :class:`InputError` when dask.distributed is not installed."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise InputError("--scheduler/--dask-local need dask.distributed: pip install 'hepsopt[dask]'") from None
 
 
-def _process_pool(tasks: list[Task], workers: int) -> Iterator[PointResult]:
-    import multiprocessing as mp
+class _WorkerProcess(mp.context.SpawnProcess):
+    """A spawned worker that does not re-run the parent's ``__main__``: the tasks are functions of this
+    module, so a script calling :func:`run_sweep` needs no ``if __name__ == "__main__"`` guard, and its
+    top level is not executed again in every worker."""
 
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+    @staticmethod
+    def _Popen(process_obj: Any) -> Any:  # noqa: N802 (multiprocessing's name)
+        main = sys.modules["__main__"]
+        sys.modules["__main__"] = types.ModuleType("__main__")
+        try:
+            return mp.context.SpawnProcess._Popen(process_obj)
+        finally:
+            sys.modules["__main__"] = main
+
+
+class _WorkerContext(mp.context.SpawnContext):
+    Process = _WorkerProcess
+
+
+def execute(fn: Callable[..., Any], tasks: list[tuple], workers: int = 1, scheduler: str | None = None,
+            dask_local: int | None = None) -> Iterator[Any]:
+    """``fn(*task)`` for every task, results in the order they finish: in this process, in a pool of
+    ``workers`` processes or on a Dask cluster. Closing the iterator (or Ctrl-C while it runs) stops the
+    workers; unfinished tasks are dropped, never reported."""
+    if scheduler or dask_local:
+        return _dask(fn, tasks, scheduler, dask_local)
+    if workers > 1 and len(tasks) > 1:
+        return _process_pool(fn, tasks, workers)
+    return (fn(*task) for task in tasks)
+
+
+def _process_pool(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> Iterator[Any]:
+    # the workers ignore SIGINT: the parent alone decides, and terminates them with their half-done tasks
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=_WorkerContext(),
+                               initializer=interrupt.ignore_in_worker)
     pending: set[Future] = set()
     it = iter(tasks)
     try:
         for task in itertools.islice(it, 2 * workers):
-            pending.add(pool.submit(run_point, *task))
+            pending.add(pool.submit(fn, *task))
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for fut in done:
                 yield fut.result()
                 nxt = next(it, None)
                 if nxt is not None:
-                    pending.add(pool.submit(run_point, *nxt))
+                    pending.add(pool.submit(fn, *nxt))
     finally:
+        processes = list(getattr(pool, "_processes", {}).values()) if pending else []
         for fut in pending:
             fut.cancel()
         pool.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:  # stopped, not waited for: their tasks are abandoned
+            proc.terminate()
+        for proc in processes:
+            proc.join(5)
 
 
-def _dask(tasks: list[Task], scheduler: str | None, local_workers: int | None) -> Iterator[PointResult]:
-    try:
-        from distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise InputError("--scheduler/--dask-local need dask.distributed: pip install 'hepsopt[dask]'") from None
+def _dask(fn: Callable[..., Any], tasks: list[tuple], scheduler: str | None, local_workers: int | None
+          ) -> Iterator[Any]:
+    require_dask()
+    from distributed import Client, LocalCluster, as_completed
+
     cluster = None
     if scheduler:
         try:
@@ -463,17 +528,21 @@ def _dask(tasks: list[Task], scheduler: str | None, local_workers: int | None) -
         cluster = LocalCluster(n_workers=int(local_workers or 1), threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=":0")
         client = Client(cluster)
+    futures = []
     try:
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or int(local_workers or 1))
         it = iter(tasks)
-        futures = [client.submit(run_point, *t, pure=False) for t in itertools.islice(it, 2 * n_workers)]
+        futures = [client.submit(fn, *t, pure=False) for t in itertools.islice(it, 2 * n_workers)]
         queue = as_completed(futures)
         for fut in queue:
             yield fut.result()
             nxt = next(it, None)
             if nxt is not None:
-                queue.add(client.submit(run_point, *nxt, pure=False))
+                futures.append(client.submit(fn, *nxt, pure=False))
+                queue.add(futures[-1])
     finally:
+        if futures:
+            client.cancel(futures)
         client.close()
         if cluster is not None:
             cluster.close()
@@ -496,6 +565,14 @@ class SweepSpec:
             return grid_design(self.factors)
         return sample_design(self.factors, self.design, self.samples, self.seed)
 
+    def design_meta(self) -> dict[str, Any]:
+        """What identifies the design in the store: a folder holds one design only."""
+        return {"factors": [f.name for f in self.factors], "design": self.design,
+                "samples": self.samples if self.design != "grid" else 0,
+                "seed": self.seed if self.design != "grid" else 0,
+                "ranges": {f.name: [f.low, f.high] for f in self.factors},
+                "values": {f.name: list(f.values) for f in self.factors} if self.design == "grid" else {}}
+
     def validate(self) -> None:
         """Check every point's values before any work starts (one-line errors)."""
         if not self.factors:
@@ -505,6 +582,13 @@ class SweepSpec:
             raise InputError(f"--vary: a parameter is given twice ({', '.join(names)})")
         if PAYLOAD in names and "mass_kg" in names:
             raise InputError(f"--vary: {PAYLOAD} and mass_kg both set the mass; vary one of them")
+        fixed = dict(self.config.fixed)
+        for name in names:
+            if name in fixed:
+                raise InputError(f"--set {name}: the parameter is also swept (--vary {name}); give it once")
+        if PAYLOAD in names and "mass_kg" in fixed:
+            raise InputError(f"--set mass_kg: the mass is curb_mass_kg + the swept {PAYLOAD}; set curb_mass_kg "
+                             "instead, or vary mass_kg")
         if self.config.mode not in MODES:
             raise InputError(f"--mode {self.config.mode}: allowed {', '.join(MODES)}")
         if self.design not in DESIGNS:
@@ -531,20 +615,22 @@ class SweepReport:
 
 
 class Progress:
-    """A progress line on stderr: points done, failures, rate and time left."""
+    """A progress line on stderr: tasks done, those without a result, rate and time left."""
 
-    def __init__(self, total: int, already: int, stream: Any = None):
+    def __init__(self, total: int, already: int, stream: Any = None, noun: str = "points",
+                 bad: str = "not solved"):
         self.total, self.already = total, already
+        self.noun, self.bad = noun, bad
         self.done, self.failed = 0, 0
         self.t0 = time.perf_counter()
         self.stream = stream if stream is not None else sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self._last = 0.0
 
-    def update(self, status: str) -> None:
-        """Count one finished point and redraw (at most 5 times a second, or every 10 % off a terminal)."""
+    def update(self, ok: bool) -> None:
+        """Count one finished task and redraw (at most 5 times a second, or every 10 % off a terminal)."""
         self.done += 1
-        self.failed += status != "optimal"
+        self.failed += not ok
         now = time.perf_counter()
         todo = self.total - self.already
         step = max(1, todo // 10)
@@ -554,58 +640,61 @@ class Progress:
             left = (todo - self.done) / rate if rate > 0 else float("inf")
             width = 30
             filled = int(width * (self.already + self.done) / max(self.total, 1))
-            line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.already + self.done}/{self.total} points, "
-                    f"{self.failed} not optimal, {rate:.2f} pts/s, {left:.0f} s left")
-            self.stream.write(("\r" + line) if self.tty else line + "\n")
-            if self.tty and self.done == todo:
-                self.stream.write("\n")
-            self.stream.flush()
+            line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.already + self.done}/{self.total} {self.noun}, "
+                    f"{self.failed} {self.bad}, {rate:.2f}/s, {left:.0f} s left")
+            try:
+                self.stream.write(("\r" + line) if self.tty else line + "\n")
+                if self.tty and self.done == todo:
+                    self.stream.write("\n")
+                self.stream.flush()
+            except (BrokenPipeError, ValueError):  # a closed terminal or pipe: the run goes on without a bar
+                self.tty, self.stream = False, open(os.devnull, "w")  # noqa: SIM115
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str | None = None,
               dask_local: int | None = None, progress: bool = True,
-              on_result: Callable[[PointResult], None] | None = None) -> SweepReport:
-    """Run (or resume) a sweep into ``out/doe.sqlite``. Points already in the store are skipped; each
-    finished point is committed at once. Ctrl-C stops the sweep with every finished point kept."""
+              on_result: Callable[[PointResult], None] | None = None, retry_failed: bool = False) -> SweepReport:
+    """Run (or resume) a sweep into ``out/doe.sqlite``. Points already in the store are skipped (with
+    ``retry_failed``, those that failed or timed out are run again); each finished point is committed
+    at once. Ctrl-C stops the sweep (``interrupted`` in the report) with every finished point kept and
+    nothing recorded for the points it cut short."""
     spec.validate()
+    if scheduler or dask_local:
+        require_dask()
     out = Path(out)
     store = Store(out / "doe.sqlite")
     try:
         meta = store.meta()
         cfg_key = spec.config.key
-        factor_names = [f.name for f in spec.factors]
-        if meta and (meta.get("config_key") != cfg_key or meta.get("factors") != factor_names):
+        design = spec.design_meta()
+        if meta and (meta.get("config_key") != cfg_key or meta.get("factors") != design["factors"]):
             raise InputError(f"{out}: holds a sweep of another problem, model, mode or factors "
                              f"({meta.get('problem')}, {meta.get('mode')}, {', '.join(meta.get('factors', []))}); "
                              "use another --out")
+        if meta and "values" in meta and any(meta.get(k) != v for k, v in design.items()):
+            raise InputError(f"{out}: holds another design of these factors ({_design_text(meta)}); this command "
+                             f"asks for {_design_text(design)}: use another --out, or the first command to resume")
         store.set_meta({"config_key": cfg_key, "problem": spec.config.problem, "model": spec.config.model,
                         "vehicle": spec.config.vehicle, "fixed": dict(spec.config.fixed), "mode": spec.config.mode,
-                        "warm_start": spec.config.warm_start, "factors": factor_names, "design": spec.design,
-                        "samples": spec.samples, "seed": spec.seed,
-                        "ranges": {f.name: [f.low, f.high] for f in spec.factors}})
+                        "warm_start": spec.config.warm_start, **design})
         points = spec.points()
-        done = store.done_keys()
+        done = store.done_keys(RETRYABLE if retry_failed else ())
         seq = {point_key(p): i for i, p in enumerate(points)}
         todo = [p for p in points if point_key(p) not in done]
         tasks: list[Task] = [(spec.config, p, normalised(p, spec.factors).tolist()) for p in todo]
         bar = Progress(len(points), len(points) - len(todo)) if progress else None
         counts: dict[str, int] = {}
         t0 = time.perf_counter()
-        if scheduler or dask_local:
-            results = _dask(tasks, scheduler, dask_local)
-        elif workers > 1 and len(tasks) > 1:
-            results = _process_pool(tasks, workers)
-        else:
-            results = _serial(tasks)
         interrupted = False
         n = 0
+        results = execute(run_point, tasks, workers, scheduler, dask_local)
         try:
             for res in results:
                 store.add(res, seq[res.key])
                 n += 1
                 counts[res.status] = counts.get(res.status, 0) + 1
                 if bar:
-                    bar.update(res.status)
+                    bar.update(res.status in SUCCESS)
                 if on_result:
                     on_result(res)
         except KeyboardInterrupt:
@@ -619,6 +708,24 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
         store.close()
 
 
+def _design_text(meta: dict[str, Any]) -> str:
+    if meta.get("design") == "grid":
+        return "grid " + ", ".join(f"{n}={','.join(f'{v:g}' for v in vals)}" for n, vals in meta["values"].items())
+    return (f"{meta.get('design')} of {meta.get('samples')} samples, seed {meta.get('seed')}, "
+            + ", ".join(f"{n} {lo:g}:{hi:g}" for n, (lo, hi) in meta["ranges"].items()))
+
+
+# --- the feasibility boundary ------------------------------------------------------------------------------
+#: a sampled design's boundary is bisected on this many angles (and group values) across the swept ranges
+BOUNDARY_ANGLES = 5
+BOUNDARY_GROUPS = 3
+
+
+def boundary_key(angle: float, group_value: float | None) -> str:
+    """The identity of one bisection in the store."""
+    return json.dumps([float(f"{angle:.12g}"), None if group_value is None else float(f"{group_value:.12g}")])
+
+
 def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
     """Whether the problem has a solution at ``point`` (in this process, on the worker's built NLPs)."""
     coords = [point["slipway_angle_deg"] / 45.0, point["friction"] / 1.5]
@@ -627,81 +734,129 @@ def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
         raise InputError(res.message)
     if res.status in ("failed", "timeout"):
         raise SolverError(f"the solve at {point_key(point)} {res.status}: {res.message}")
-    return res.status == "optimal"
+    return res.status in SUCCESS
 
 
-def friction_boundary(config: SweepConfig, angles: list[float], group: tuple[str, float] | None,
-                      grid_rows: list[dict[str, Any]], tol: float = 0.005) -> list[dict[str, Any]]:
-    """The least tyre-ground friction that lets the vehicle climb each slope, by bisection.
+def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float],
+                   bad: list[float], sweep_range: tuple[float, float], tol: float = 0.005) -> dict[str, Any]:
+    """The least tyre-ground friction that lets the vehicle climb at ``angle`` (and ``group``), by bisection:
+    one task of a sweep's boundary (in a worker process, on its built NLPs). Never raises for a known failure
+    (the row says why it has no value); Ctrl-C raises :class:`KeyboardInterrupt`.
 
-    The bracket comes from the swept grid where it has both outcomes at that angle; otherwise it is
-    widened to the friction's allowed range (0.05 to 1.5). ``tol``: the bracket width at the end.
+    ``ok``/``bad``: frictions already solved / proven infeasible there; the bracket is the least solved one
+    and the greatest infeasible one below it; without them it is the swept range ``sweep_range``, widened to
+    the friction's allowed range (0.05 to 1.5) where the answer lies outside. ``tol``: the bracket's final width.
     """
-    out = []
-    for angle in angles:
-        try:
-            out.append(_least_friction(config, angle, group, grid_rows, tol))
-        except HepsoptError as exc:
-            out.append({"slipway_angle_deg": angle, "group_value": group[1] if group else None,
-                        "friction_min": None, "status": f"not found: {exc}", "evaluations": 0})
-    return out
+    row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
+           "status": "", "evaluations": 0}
+    try:
+        return _bisect(config, angle, group, sorted(ok), sorted(bad), sweep_range, tol, row)
+    except HepsoptError as exc:
+        return {**row, "status": f"not found: {exc}"}
 
 
-def _least_friction(config: SweepConfig, angle: float, group: tuple[str, float] | None,
-                    grid_rows: list[dict[str, Any]], tol: float) -> dict[str, Any]:
+def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float], bad: list[float],
+            sweep_range: tuple[float, float], tol: float, row: dict[str, Any]) -> dict[str, Any]:
     spec = FIELDS["friction"]
     base = {"slipway_angle_deg": angle}
     if group is not None:
         base[group[0]] = group[1]
-    rows = [r for r in grid_rows if math.isclose(r["slipway_angle_deg"], angle)
-            and (group is None or math.isclose(r[group[0]], group[1])) and r["status"] in ("optimal", "infeasible")]
-    ok = sorted(r["friction"] for r in rows if r["status"] == "optimal")
-    bad = sorted(r["friction"] for r in rows if r["status"] == "infeasible")
-    row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
-           "status": "", "evaluations": 0}
+
+    def feasible(mu: float) -> bool:
+        row["evaluations"] += 1
+        return feasible_at(config, {**base, "friction": mu})
+
     hi = ok[0] if ok else None
     lo = max((b for b in bad if hi is None or b < hi), default=None)
     if hi is None:
-        row["evaluations"] += 1
-        if not feasible_at(config, {**base, "friction": spec.high}):
+        for mu in dict.fromkeys((sweep_range[1], spec.high)):
+            if lo is not None and mu <= lo:
+                continue
+            if feasible(mu):
+                hi = mu
+                break
+            lo = mu
+        if hi is None:
             return {**row, "status": f"infeasible at every friction up to {spec.high:g}"}
-        hi = spec.high
     if lo is None:
-        row["evaluations"] += 1
-        if feasible_at(config, {**base, "friction": spec.low}):
-            return {**row, "friction_min": spec.low,
-                    "status": f"feasible down to the lowest allowed friction {spec.low:g}"}
-        lo = spec.low
+        for mu in dict.fromkeys((sweep_range[0], spec.low)):
+            if mu >= hi:
+                continue
+            if not feasible(mu):
+                lo = mu
+                break
+            hi = mu
+        if lo is None:
+            return {**row, "friction_min": hi, "status": f"feasible down to the lowest allowed friction {spec.low:g}"}
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        row["evaluations"] += 1
-        if feasible_at(config, {**base, "friction": mid}):
+        if feasible(mid):
             hi = mid
         else:
             lo = mid
     return {**row, "friction_min": hi, "status": f"bisection to {tol:g}"}
 
 
-def compute_boundary(spec: SweepSpec, out: str | Path) -> list[dict[str, Any]]:
-    """The feasibility boundary over the swept angles (and per value of a third factor), stored."""
-    names = [f.name for f in spec.factors]
-    if not ("slipway_angle_deg" in names and "friction" in names):
+def boundary_plan(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[tuple[float, tuple[str, float] | None]]:
+    """The (angle, group) pairs the boundary is bisected at: a grid's own angles (and values of its third
+    factor); for a sampled design a small grid over the swept ranges (:data:`BOUNDARY_ANGLES` angles,
+    :data:`BOUNDARY_GROUPS` bin centres of the third factor), not one bisection per sample. Empty when
+    the sweep does not vary both the angle and the friction, or varies more than three factors."""
+    by_name = {f.name: f for f in spec.factors}
+    if "slipway_angle_deg" not in by_name or "friction" not in by_name or len(by_name) > 3:
         return []
+    other = next((f for n, f in by_name.items() if n not in ("slipway_angle_deg", "friction")), None)
+    angle = by_name["slipway_angle_deg"]
+    if spec.design == "grid":
+        angles = sorted(angle.values)
+        groups = sorted(other.values) if other else []
+    else:
+        angles = [float(f"{a:.6g}") for a in np.linspace(angle.low, angle.high, BOUNDARY_ANGLES)]
+        width = (other.high - other.low) / BOUNDARY_GROUPS if other else 0.0
+        groups = [float(f"{other.low + (i + 0.5) * width:.6g}") for i in range(BOUNDARY_GROUPS)] if other else []
+    pairs: list[tuple[float, tuple[str, float] | None]] = []
+    for g in (groups or [None]):
+        pairs += [(a, (other.name, g) if other is not None and g is not None else None) for a in angles]
+    return pairs
+
+
+def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str | None = None,
+                     dask_local: int | None = None, progress: bool = True) -> tuple[list[dict[str, Any]], bool]:
+    """The feasibility boundary of a finished sweep (least friction per angle and value of a third factor),
+    its bisections run in parallel like the points and each stored as it finishes; bisections already in
+    the store are reused. Returns (the boundary rows of :func:`boundary_plan`, interrupted)."""
     store = Store(Path(out) / "doe.sqlite")
     try:
         rows = store.rows()
-        angles = sorted({float(r["slipway_angle_deg"]) for r in rows})
-        others = [n for n in names if n not in ("slipway_angle_deg", "friction")]
-        groups: list[tuple[str, float] | None] = [None]
-        if others:
-            groups = [(others[0], v) for v in sorted({float(r[others[0]]) for r in rows})]
-        if len(others) > 1:
-            return []  # a boundary over more than three factors is not drawn
-        config = spec.config
-        result: list[dict[str, Any]] = []
-        for g in groups:
-            result += friction_boundary(config, angles, g, rows)
-        store.set_boundary(result)
-        return result
+        plan = boundary_plan(spec, rows)
+        if not plan:
+            return [], False
+        friction = next(f for f in spec.factors if f.name == "friction")
+        stored = {b["key"]: b for b in store.boundary()}
+        tasks = []
+        for angle, group in plan:
+            if boundary_key(angle, group[1] if group else None) in stored:
+                continue
+            here = [r for r in rows if math.isclose(r["slipway_angle_deg"], angle)
+                    and (group is None or math.isclose(r[group[0]], group[1]))]
+            ok = [r["friction"] for r in here if r["status"] in SUCCESS]
+            bad = [r["friction"] for r in here if r["status"] == "infeasible"]
+            tasks.append((spec.config, angle, group, ok, bad, (friction.low, friction.high)))
+        bar = Progress(len(plan), len(plan) - len(tasks), noun="boundary bisections", bad="not found") \
+            if progress and tasks else None
+        interrupted = False
+        results = execute(least_friction, tasks, workers, scheduler, dask_local)
+        try:
+            for row in results:
+                store.add_boundary(row)
+                if bar:
+                    bar.update(row["friction_min"] is not None)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            results.close()
+        stored = {b["key"]: b for b in store.boundary()}
+        keys = [boundary_key(a, g[1] if g else None) for a, g in plan]
+        return [stored[k] for k in keys if k in stored], interrupted
     finally:
         store.close()

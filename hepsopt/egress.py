@@ -17,7 +17,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from . import mission
+from . import interrupt, mission
 from .errors import InfeasibleError, InputError, SolverError
 from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .ocp.refine import RefinementPass, TranscriptionCache, solve_refined
@@ -211,15 +211,24 @@ class EgressSolver:
                 f"binding limit: {limit}")
 
     # --- solve --------------------------------------------------------------------------------------
-    def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = True, verify: bool = True,
+    def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
               refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None) -> SolveResult:
         """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
 
-        ``start``: the result to warm-start from (default with ``warm``: this solver's last one); on
-        the NLP it was solved on, its multipliers are reused. ``envelope``: also simulate the
-        full-envelope law (the bound ``envelope_time_s``); default only when there is no start.
-        Raises :class:`InfeasibleError` (with the binding limit) or :class:`SolverError`.
+        By default every call starts like ``hepsopt solve``, from the full-envelope law, so its answer
+        does not depend on what this solver solved before. ``warm``: start from this solver's last
+        result instead (fewer iterations near it; on this non-convex NLP the answer may then depend on
+        the history); ``start``: the result to warm-start from. On the NLP a start was solved on, its
+        multipliers are reused. ``envelope``: also simulate the full-envelope law (the bound
+        ``envelope_time_s``); default only when there is no start. Raises :class:`InfeasibleError`
+        (with the binding limit) or :class:`SolverError`; Ctrl-C raises :class:`KeyboardInterrupt`,
+        never a solver failure (:func:`hepsopt.interrupt.guard`).
         """
+        with interrupt.guard():
+            return self._solve(vehicle, problem, warm, verify, refine, start, envelope)
+
+    def _solve(self, vehicle: Vehicle, problem: Problem | None, warm: bool, verify: bool, refine: bool,
+               start: SolveResult | None, envelope: bool | None) -> SolveResult:
         problem = problem or self.problem
         p = parameter_vector(vehicle, problem)
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,

@@ -20,8 +20,8 @@ from hepsopt.doe import (
     Factor,
     Store,
     SweepConfig,
-    friction_boundary,
     grid_design,
+    least_friction,
     order_points,
     parse_vary,
     point_key,
@@ -189,7 +189,7 @@ def test_dask_clusters_give_the_serial_numbers(tmp_path):
                       dashboard_address=":0") as cluster:
         counts_e, e = _replay_times(tmp_path / "e", vary, scheduler=cluster.scheduler_address)
     assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
-    assert counts_e == {"optimal": 2} and all(e[k] == pytest.approx(s[k], rel=1e-12) for k in s)
+    assert counts_e == {"simulated": 2} and all(e[k] == pytest.approx(s[k], rel=1e-12) for k in s)
     with sqlite3.connect(tmp_path / "d" / "doe.sqlite") as db:
         workers = {w for (w,) in db.execute("SELECT worker FROM points")}
     assert all(":" in w for w in workers)
@@ -203,7 +203,7 @@ def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
     problem_file.write_text('name = "climb"\nphases = ["land"]\n[parameters]\nslipway_angle_deg = 8.0\n'
                             'end_distance_m = 10.0\nstart_speed_m_s = 0.0\n[mesh]\nintervals = [6]\n')
     config = SweepConfig(str(problem_file), mode="replay")
-    (row,) = friction_boundary(config, [angle], None, [], tol=0.002)
+    row = least_friction(config, angle, None, [], [], (0.3, 0.9), tol=0.002)
     problem = load_problem(str(problem_file)).with_values({"friction": 0.5})
     p = parameter_vector(problem.vehicle(), problem)
     land = mission_phase("land", problem.options(), float(problem.solver["smoothing"]))

@@ -109,7 +109,7 @@ def test_warm_resolve_at_a_nearby_angle_matches_a_cold_solve_in_fewer_iterations
     solver = EgressSolver(problem)
     solver.solve(problem.vehicle(), refine=False, verify=False)
     near = problem.with_values({"slipway_angle_deg": 10.3})
-    warm = solver.solve(near.vehicle(), near, refine=False, verify=False)
+    warm = solver.solve(near.vehicle(), near, warm=True, refine=False, verify=False)
     cold_solver = EgressSolver(near)
     cold = cold_solver.solve(near.vehicle(), refine=False, verify=False)
     assert warm.final_time_s == pytest.approx(cold.final_time_s, rel=1e-7)

@@ -1,0 +1,54 @@
+"""Ctrl-C through compiled solvers.
+
+CasADi checks for a pending SIGINT while IPOPT iterates, but turns it into an IPOPT return status
+(``NonIpopt_Exception_Thrown``): the interrupt is swallowed and the solve looks like a failure.
+:func:`guard` remembers every SIGINT that arrives while its block runs and raises
+:class:`KeyboardInterrupt` when the block ends, whatever the block made of it, so an interrupt is
+never recorded as a failed solve.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+
+@contextmanager
+def guard() -> Iterator[None]:
+    """Re-raise as :class:`KeyboardInterrupt` any SIGINT received inside the block.
+
+    A no-op outside the main thread (Python delivers signals there only) and where SIGINT is ignored
+    (a sweep's worker processes, which the parent stops itself).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.getsignal(signal.SIGINT)
+    if previous in (signal.SIG_IGN, None):
+        yield
+        return
+    hit: list[bool] = []
+
+    def handler(signum: int, frame: Any) -> None:
+        hit.append(True)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    except BaseException:
+        if hit:
+            raise KeyboardInterrupt from None
+        raise
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if hit:
+        raise KeyboardInterrupt
+
+
+def ignore_in_worker() -> None:
+    """Process-pool initializer: the worker ignores SIGINT; the parent decides and terminates it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
