@@ -1,13 +1,23 @@
-"""Command line: a thin shell over the library. ``python -m hepsopt --help``."""
+"""Command line: a thin shell over the library. ``python -m hepsopt --help``.
+
+Exit codes: 0 done; 2 bad input (a flag, a file, a parameter out of range, an output that cannot be
+written); 3 infeasible (the binding limit is named); 4 the solver failed; 130 interrupted (Ctrl-C:
+what was finished is kept); 141 the output pipe was closed (``hepsopt list | head``); 1 with a
+traceback is a bug.
+"""
 
 from __future__ import annotations
 
 import argparse
+import os
+import sqlite3
 import sys
 import time
 from pathlib import Path
 
+from . import __version__
 from .errors import HepsoptError, InputError
+from .outdir import prepare_output_dir, prepare_output_file
 
 
 def _parse_sets(items: list[str]) -> dict[str, float]:
@@ -24,23 +34,27 @@ def _parse_sets(items: list[str]) -> dict[str, float]:
 
 
 def _out_dir(args: argparse.Namespace, command: str, name: str) -> Path:
-    return Path(args.out) if args.out else Path("results") / command / name
+    """The output folder, created and proven writable before any work."""
+    return prepare_output_dir(Path(args.out) if args.out else Path("results") / command / name)
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from .paper import SCENARIOS, comparison_rows, replay_paper
+    from .paper import MASSES_KG, SCENARIOS, comparison_rows, replay_paper
     from .physics.options import model_options
     from .physics.validity import warn
     from .plots import PLOTTERS
     from .report import write_comparison, write_replay
     from .vehicle import load_vehicle
 
-    vehicle = load_vehicle(args.vehicle, _parse_sets(args.set))
+    sets = _parse_sets(args.set)
+    vehicle = load_vehicle(args.vehicle, sets)
     options = model_options(args.model)
     scenarios = SCENARIOS if args.scenario == "all" else (args.scenario,)
+    # the paper's scenarios run at its four masses; --set mass_kg runs them at that mass alone
+    masses = (vehicle.mass_kg,) if "mass_kg" in sets else MASSES_KG
     out = _out_dir(args, "replay", f"{args.scenario}_{args.model}")
     t0 = time.perf_counter()
-    res = replay_paper(vehicle, options, scenarios)
+    res = replay_paper(vehicle, options, scenarios, masses)
     elapsed = time.perf_counter() - t0
     out.mkdir(parents=True, exist_ok=True)
     write_replay(res, out)
@@ -50,10 +64,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
     warn(entries)
     for sc in scenarios:
         PLOTTERS[sc](res, out)
-    print(f"replay {args.scenario} ({args.model} model): {len(rows)} numbers compared in {elapsed:.1f} s")
+    at = ", ".join(f"{m:g}" for m in masses)
+    print(f"replay {args.scenario} ({args.model} model, {at} kg): {len(rows)} numbers of the paper compared in "
+          f"{elapsed:.1f} s" + ("" if rows else " (the paper gives none at this mass)"))
     print(f"{'source':<12} {'n':>3} {'mean |err|':>11} {'max |err|':>10}")
     for k, (mean, mx, n) in summ.items():
         print(f"{k:<12} {n:>3} {100 * mean:>10.2f}% {100 * mx:>9.2f}%")
+    if not rows:  # no paper number to compare with: show hepsopt's
+        for q, v in sorted(res.numbers.items()):
+            print(f"  {q:<32} {v:.5g}")
     print(f"wrote {out}/comparison.csv, comparison.md, time series and figures")
     return 0
 
@@ -62,11 +81,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from .api import solve_problem
     from .physics.validity import warn
     from .plots import plot_solution
+    from .problems import load_problem
     from .solution_report import format_summary, write_solution
 
+    out = _out_dir(args, "solve", load_problem(args.problem).name)
     problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle,
                                                     values=_parse_sets(args.set), model=args.model)
-    out = _out_dir(args, "solve", problem.name)
     paths = write_solution(result, problem, vehicle, model, out)
     paths += plot_solution(result.outputs, problem.phases, out, problem.name)
     for ps in result.passes:
@@ -95,14 +115,14 @@ def cmd_doe(args: argparse.Namespace) -> int:
         args.problem, args.vary, design=args.design, samples=args.samples, seed=args.seed, mode=args.mode,
         model=args.model, vehicle=args.vehicle, values=_parse_sets(args.set), out=args.out, workers=args.workers,
         scheduler=args.scheduler, dask_local=args.dask_local, timeout_s=args.timeout_s,
-        boundary=not args.no_boundary, warm_start=args.warm_start)
+        boundary=not args.no_boundary, warm_start=args.warm_start, retry_failed=args.retry_failed)
     counts = ", ".join(f"{k} {v}" for k, v in sorted(report.counts.items())) or "none new"
     rate = report.done / report.elapsed_s if report.elapsed_s > 0 else 0.0
     print(f"doe: {report.total} points ({report.skipped} already done, {report.done} run: {counts}) in "
           f"{report.elapsed_s:.1f} s, {rate:.2f} points/s")
     if report.interrupted:
-        print(f"doe: interrupted; {report.skipped + report.done} points are in {out}/doe.sqlite: run the same "
-              "command again to resume", file=sys.stderr)
+        print(f"doe: interrupted; {report.skipped + report.done} points and {len(boundary)} boundary bisections "
+              f"are in {out}/doe.sqlite: run the same command again to resume", file=sys.stderr)
         return 130
     for b in boundary:
         group = f", {b['group_value']:g}" if b["group_value"] is not None else ""
@@ -118,7 +138,8 @@ def cmd_doe(args: argparse.Namespace) -> int:
 def cmd_doe_report(args: argparse.Namespace) -> int:
     from .doe_report import write_reports
 
-    paths = write_reports(args.directory)
+    out = prepare_output_dir(args.out) if args.out else None
+    paths = write_reports(args.directory, out)
     print(f"wrote {', '.join(str(p) for p in paths)}")
     return 0
 
@@ -134,7 +155,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         bad = [n for n in names if n not in known]
         if bad:
             raise InputError(f"--group {bad[0]}: allowed {', '.join(sorted(known))}")
-    out = Path(args.out) if args.out else Path("results") / "calibrate" / "paper_vehicle.toml"
+    out = prepare_output_file(Path(args.out) if args.out else Path("results") / "calibrate" / "paper_vehicle.toml")
     t0 = time.perf_counter()
     fitted, fits = calibrate(vehicle, groups=names, verbose=args.verbose)
     write_vehicle(fitted, fits, out)
@@ -170,7 +191,9 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hepsopt", description=__doc__)
+    parser = argparse.ArgumentParser(prog="hepsopt", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"hepsopt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser) -> None:
@@ -211,8 +234,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="local worker processes (default: the cores)")
     p.add_argument("--scheduler", help="address of a running Dask scheduler, tcp://HOST:PORT")
     p.add_argument("--dask-local", type=int, default=None, metavar="N", help="start a local Dask cluster of N workers")
-    p.add_argument("--timeout-s", type=float, default=None, help="record a point as timeout past this many seconds")
+    p.add_argument("--timeout-s", type=float, default=None,
+                   help="record a point as timeout when its solver (all mesh passes) takes longer than this; the "
+                        "NLP build and the verification do not count")
     p.add_argument("--no-boundary", action="store_true", help="skip the bisection of the feasibility boundary")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="run again the stored points that failed or timed out (an interrupt stores nothing)")
     p.add_argument("--warm-start", action="store_true",
                    help="start each solve from the nearest solved point (faster; the answers may then depend on "
                         "the order of the points, see the README)")
@@ -221,6 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("doe-report", help="redraw a sweep's CSV, maps and summary from its database")
     p.add_argument("directory")
+    p.add_argument("--out", help="write the reports here (default: the sweep's folder; the database is only read)")
     p.set_defaults(func=cmd_doe_report)
 
     p = sub.add_parser("calibrate", help="fit the parameters the paper does not print")
@@ -246,6 +274,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hepsopt: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`hepsopt list | head`): stop quietly; point stdout at /dev/null so that
+        # Python's flush at exit does not fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except (OSError, sqlite3.Error) as exc:
+        # writing an output failed after the checks (a full disk, a folder removed meanwhile)
+        where = f" {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"hepsopt: error: cannot write{where}: {getattr(exc, 'strerror', None) or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

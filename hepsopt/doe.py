@@ -37,6 +37,7 @@ import numpy as np
 
 from . import interrupt, mission
 from .errors import HepsoptError, InfeasibleError, InputError, SolverError
+from .outdir import prepare_output_dir
 from .problems import PROBLEM_FIELDS, Problem, check_problem_value, load_problem
 from .solution_report import peak_metrics
 from .vehicle import FIELDS, check_value
@@ -661,7 +662,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
     spec.validate()
     if scheduler or dask_local:
         require_dask()
-    out = Path(out)
+    out = prepare_output_dir(out)
     store = Store(out / "doe.sqlite")
     try:
         meta = store.meta()

@@ -14,6 +14,7 @@ import numpy as np
 
 from .doe import METRICS, Store
 from .errors import InputError
+from .outdir import prepare_output_dir
 
 #: the maps drawn over angle x friction: metric, colour-bar label, factor to the plotted unit
 MAPS = (("final_time_s", "minimum egress time (s)", 1.0), ("energy_J", "battery energy (kJ)", 1e-3))
@@ -24,7 +25,7 @@ def load(directory: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], l
     path = Path(directory) / "doe.sqlite"
     if not path.is_file():
         raise InputError(f"doe-report: no sweep database at {path}")
-    store = Store(path)
+    store = Store(path, readonly=True)
     try:
         return store.meta(), store.rows(), store.boundary()
     finally:
@@ -206,10 +207,16 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
     return path
 
 
-def write_reports(directory: str | Path) -> list[Path]:
-    """Write results.csv, the heat maps and summary.md from the sweep database in ``directory``."""
-    out = Path(directory)
-    meta, rows, boundary = load(out)
+def write_reports(directory: str | Path, out: str | Path | None = None) -> list[Path]:
+    """Write results.csv, the maps and summary.md from the sweep database in ``directory`` (only read)
+    into ``out`` (default: ``directory``)."""
+    meta, rows, boundary = load(directory)
+    if out is None:
+        try:
+            out = prepare_output_dir(directory, "doe-report")
+        except InputError as exc:
+            raise InputError(f"{exc}; write the reports elsewhere with --out") from None
+    out = Path(out)
     paths = [write_csv(meta, rows, out)]
     paths += plot_maps(meta, rows, boundary, out)
     paths.append(write_summary(meta, rows, boundary, out))

@@ -92,6 +92,8 @@ class ReplayResult:
     numbers: dict[str, float] = field(default_factory=dict)
     trajectories: dict[str, Trajectory] = field(default_factory=dict)
     curves: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    #: the vehicle masses (kg) the scenarios were run at (the paper's four by default)
+    masses: tuple[float, ...] = MASSES_KG
 
     def validity(self) -> list[dict[str, Any]]:
         """One entry per empirical-model quantity that left its range in any trajectory (the worst)."""
@@ -253,13 +255,15 @@ def replay_water(vehicle: Vehicle, options: ModelOptions, masses: tuple[float, .
 SCENARIOS = ("land", "gradeability", "water", "transition")
 
 
-def replay_paper(vehicle: Vehicle, options: ModelOptions, scenarios: tuple[str, ...] = SCENARIOS) -> ReplayResult:
-    """Run the chosen scenarios and merge their numbers, trajectories and curves."""
+def replay_paper(vehicle: Vehicle, options: ModelOptions, scenarios: tuple[str, ...] = SCENARIOS,
+                 masses: tuple[float, ...] = MASSES_KG) -> ReplayResult:
+    """Run the chosen scenarios at ``masses`` (kg; the paper's four by default) and merge their numbers,
+    trajectories and curves. The paper's numbers exist at its masses only."""
     runners = {"land": replay_land, "gradeability": replay_gradeability, "water": replay_water,
                "transition": replay_transition}
-    out = ReplayResult()
+    out = ReplayResult(masses=tuple(float(m) for m in masses))
     for name in scenarios:
-        part = runners[name](vehicle, options)
+        part = runners[name](vehicle, options, masses=out.masses)
         out.numbers.update(part.numbers)
         out.trajectories.update(part.trajectories)
         out.curves.update(part.curves)

@@ -10,7 +10,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .paper import ANGLES_DEG, MASSES_KG, ReplayResult, _mkey, _tkey  # noqa: E402
+from .paper import ANGLES_DEG, ReplayResult, _mkey, _tkey  # noqa: E402
 
 _LOAD = {665.0: "25 %", 730.0: "50 %", 795.0: "75 %", 860.0: "100 %"}
 
@@ -37,7 +37,7 @@ def plot_land(res: ReplayResult, out: Path) -> list[Path]:
     """Figs 9 (speed and distance against time) and 10 (acceleration against time)."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     fig2, b = plt.subplots(figsize=(6, 4.2))
-    for m in MASSES_KG:
+    for m in res.masses:
         tr = res.trajectories.get(f"land.{_mkey(m)}")
         if tr is None:
             continue
@@ -55,7 +55,7 @@ def plot_land(res: ReplayResult, out: Path) -> list[Path]:
 def plot_gradeability(res: ReplayResult, out: Path) -> list[Path]:
     """Fig 11: largest grade (%) against speed at four loads."""
     fig, ax = plt.subplots(figsize=(6.5, 4.4))
-    for m in MASSES_KG:
+    for m in res.masses:
         curve = res.curves.get(f"gradeability.{_mkey(m)}")
         if curve is not None:
             ax.plot(curve[0], curve[1], label=_mass_label(m))
@@ -68,7 +68,7 @@ def plot_gradeability(res: ReplayResult, out: Path) -> list[Path]:
 def plot_water(res: ReplayResult, out: Path) -> list[Path]:
     """Fig 12: speed and distance against time in still water at four loads."""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for m in MASSES_KG:
+    for m in res.masses:
         tr = res.trajectories.get(f"water.{_mkey(m)}")
         if tr is None:
             continue
@@ -83,9 +83,11 @@ def plot_water(res: ReplayResult, out: Path) -> list[Path]:
 
 def _transition_grid(res: ReplayResult, out: Path, fname: str, title: str, ylabel: str,
                      series: list[tuple[str, float, str]]) -> Path:
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5), sharex=True)
+    n = len(res.masses)
+    rows, cols = (2, 2) if n == 4 else (1, n)
+    fig, axes = plt.subplots(rows, cols, figsize=(11, 7.5) if n == 4 else (5.5 * n, 4.2), sharex=True, squeeze=False)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, m in zip(axes.ravel(), MASSES_KG, strict=True):
+    for ax, m in zip(axes.ravel(), res.masses, strict=True):
         for j, th in enumerate(ANGLES_DEG):
             tr = res.trajectories.get(f"transition.{_mkey(m)}.{_tkey(th)}")
             if tr is None:
@@ -154,7 +156,10 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
         omega = o["omega_prop"] if name == "water" else o["omega_wheel"]
         a3.plot(omega * 60 / (2 * np.pi), o["T_motor"], color=c, label=name)
     t_max, p_max = float(outputs[0]["T_max"][0]), float(outputs[0]["P_max"][0])
-    w = np.linspace(1.0, max(float(np.max(o["omega_wheel"])) for o in outputs) * 1.3 + 50.0, 200)
+    # the envelope over every motor speed plotted (the propeller's in the water, the wheels' on land)
+    w_top = max(float(np.max(o["omega_prop"] if name == "water" else o["omega_wheel"]))
+                for name, o, _ in _each(outputs, phase_names))
+    w = np.linspace(1.0, w_top * 1.15 + 50.0, 200)
     a3.plot(w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w), "k", lw=1.0, label="envelope min(T_max, P_max/w)")
     a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
     a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
