@@ -82,7 +82,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from .physics.validity import warn
     from .plots import plot_solution
     from .problems import load_problem
-    from .solution_report import format_summary, write_solution
+    from .solution_report import format_summary, limit_warning, limits_exceeded, write_solution
 
     out = _out_dir(args, "solve", load_problem(args.problem).name)
     problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle,
@@ -95,6 +95,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
               f"{ps.iterations} iterations ({ps.status}), build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
     print(format_summary(result, problem))
     warn(result.validity)
+    for entry in limits_exceeded(result, problem.phases, problem.options(model)):
+        print(limit_warning(entry), file=sys.stderr)
     print(f"wrote {out}/solution.json, trajectory.csv and {len(paths) - 2} figures")
     return 0
 

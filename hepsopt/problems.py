@@ -21,6 +21,7 @@ The egress runs along the slipway axis s (m, 0 at the toe, positive up the ramp)
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -130,9 +131,17 @@ def check_problem_value(name: str, value: Any, where: str) -> float:
     return v
 
 
+def shipped_problems_dir() -> Path:
+    """The problem files shipped with hepsopt (package ``hepsopt.problem_files``, the repository's
+    ``problems/``), wherever hepsopt is installed."""
+    return Path(str(importlib.resources.files("hepsopt.problem_files")))
+
+
 def problems_dirs() -> list[Path]:
-    """Where problem names are looked up: ./problems, then the repository's problems/."""
-    return [Path.cwd() / "problems", Path(__file__).resolve().parent.parent / "problems"]
+    """Where problem names are looked up, first match wins: ``./problems`` (a user's own files, so a
+    ``problems/NAME.toml`` there replaces a shipped problem of that name), then the shipped ones."""
+    dirs = [Path.cwd() / "problems", shipped_problems_dir()]
+    return [d for i, d in enumerate(dirs) if d.resolve() not in [e.resolve() for e in dirs[:i]]]
 
 
 def available_problems() -> list[str]:
@@ -145,7 +154,7 @@ def available_problems() -> list[str]:
 
 
 def find_problem(name_or_path: str) -> Path:
-    """Resolve a problem name or a TOML path."""
+    """Resolve a problem name (see :func:`problems_dirs`) or a TOML path."""
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.is_file():
         if not p.is_file():

@@ -14,6 +14,7 @@ import numpy as np
 import scipy
 
 from .egress import SolveResult
+from .physics.options import ModelOptions
 from .problems import Problem
 from .vehicle import Vehicle
 
@@ -34,6 +35,35 @@ def peak_metrics(outputs: list[dict[str, np.ndarray]]) -> dict[str, float | None
             "min_axle_load_N": min(loads) if loads else None}
 
 
+def limits_exceeded(res: SolveResult, phase_names: tuple[str, ...], options: ModelOptions) -> list[dict[str, Any]]:
+    """The physical limits a model preset does not enforce that the solution goes past: today the tyre
+    adhesion limit (``traction_limit = off``, the paper's choice). One entry per limit: its name, the
+    peak use (1 = at the limit) and where (phase, t, s); empty when every limit is enforced or kept."""
+    if options.traction_limit == "on":
+        return []
+    worst: tuple[float, str, float, float] | None = None
+    for name, o in zip(phase_names, res.outputs, strict=True):
+        if "traction_use" not in o or o["t"].size < 2:
+            continue
+        use = np.asarray(o["traction_use"], float)[1:]  # at the toe (N_rear = 0) the ratio means nothing
+        i = int(np.argmax(use))
+        if worst is None or use[i] > worst[0]:
+            worst = (float(use[i]), name, float(o["t"][i + 1]), float(o["s"][i + 1]))
+    if worst is None or worst[0] <= 1.0:
+        return []
+    use, phase, t, s_m = worst
+    return [{"limit": "tyre adhesion: wheel force <= mu*N_rear", "option": "traction_limit = off",
+             "peak_use": use, "where": {"phase": phase, "t_s": t, "s_m": s_m}}]
+
+
+def limit_warning(entry: dict[str, Any]) -> str:
+    """The terminal line of one :func:`limits_exceeded` entry."""
+    w = entry["where"]
+    return (f"hepsopt: warning: {entry['option']} (the model does not enforce it): {entry['limit']} is exceeded, "
+            f"{100 * entry['peak_use']:.0f} % of the limit ({w['phase']}, t = {w['t_s']:.3g} s, "
+            f"s = {w['s_m']:.3g} m); a real tyre would slip")
+
+
 def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, Any]:
     """The headline numbers of a solve (SI units, plus km/h for the speed)."""
     return {
@@ -45,7 +75,8 @@ def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, An
 
 
 def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: str) -> dict[str, Any]:
-    """Everything about a solve as JSON-ready data (SI units)."""
+    """Everything about a solve as JSON-ready data (SI units); ``limits_exceeded``: see
+    :func:`limits_exceeded`."""
     s = summary_rows(res, problem.phases)
     phases = []
     for name, ph, out in zip(problem.phases, res.solution.phases, res.outputs, strict=True):
@@ -62,6 +93,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "phases": phases,
         "verification": {k: _num(v) for k, v in res.verification.items()},
         "validity": res.validity,
+        "limits_exceeded": limits_exceeded(res, problem.phases, problem.options(model)),
         "collocation_error": res.collocation_error,
         "refinement": [{"pass": ps.index, "intervals": ps.intervals, "max_error": ps.max_error,
                         "iterations": ps.iterations, "status": ps.status, "build_s": ps.build_s,

@@ -286,16 +286,32 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
 
 
 def load_vehicle(path: str | Path | None = None, overrides: dict[str, float] | None = None) -> Vehicle:
-    """Load and validate a vehicle TOML (default: the packaged paper vehicle), then apply overrides."""
+    """Load and validate a vehicle TOML (default: the packaged paper vehicle), then apply overrides.
+
+    A file need not give every parameter: those it leaves out are the packaged vehicle's, so a file of
+    a few lines describes a variant (:func:`vehicle_file_changes` says which parameters it changes)."""
     default = vehicle_from_dict(read_toml(default_vehicle_path(), "vehicle"), "paper_vehicle.toml")
     if path is None:
         vehicle = default
     else:
-        vehicle = vehicle_from_dict(read_toml(path, "vehicle"), str(path), base=None)
+        vehicle = vehicle_from_dict(read_toml(path, "vehicle"), str(path), base=default)
     if overrides:
         vehicle = vehicle.replace(**overrides)
         _cross_check({n: float(getattr(vehicle, n)) for n in NAMES}, "--set")
     return vehicle
+
+
+def vehicle_file_changes(path: str | Path) -> str:
+    """One line naming what a vehicle file changes against the packaged vehicle (value and packaged value)."""
+    default = load_vehicle()
+    mine = load_vehicle(path)
+    changed = [f"{n} = {getattr(mine, n):g} (packaged {getattr(default, n):g})" for n in NAMES
+               if getattr(mine, n) != getattr(default, n)]
+    given = sum(len(t) for t in read_toml(path, "vehicle").values() if isinstance(t, dict))
+    if not changed:
+        return f"{path}: the packaged vehicle unchanged ({given} of {len(NAMES)} parameters given)"
+    return (f"{path}: the packaged vehicle with {len(changed)} of {len(NAMES)} parameters changed"
+            f"{' (the rest as packaged)' if given < len(NAMES) else ''}: {', '.join(changed)}")
 
 
 def vehicle_to_toml(vehicle: Vehicle, header: str = "") -> str:
