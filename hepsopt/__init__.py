@@ -1,14 +1,19 @@
 """hepsopt: optimal control, simulation and sizing of series-hybrid electric amphibious vehicles.
 
-Public API (a notebook can call these without the CLI)::
+Public API, the command line's twin (same defaults, same results; see the README's "Python API")::
 
-    from hepsopt import load_vehicle, model_options, simulate, replay_paper
+    from hepsopt import solve_problem, run_doe, replay_paper, load_problem, load_vehicle, EgressSolver
 """
 
-from .paper import replay_paper
-from .physics.options import ModelOptions, model_options
-from .simulate import simulate
-from .vehicle import Vehicle, load_vehicle
-
-__all__ = ["ModelOptions", "Vehicle", "load_vehicle", "model_options", "replay_paper", "simulate"]
 __version__ = "0.1.0"
+
+from .api import run_doe, solve_problem  # noqa: E402
+from .egress import EgressSolver, SolveResult  # noqa: E402
+from .paper import replay_paper  # noqa: E402
+from .physics.options import ModelOptions, model_options  # noqa: E402
+from .problems import Problem, load_problem  # noqa: E402
+from .simulate import simulate  # noqa: E402
+from .vehicle import Vehicle, load_vehicle  # noqa: E402
+
+__all__ = ["EgressSolver", "ModelOptions", "Problem", "SolveResult", "Vehicle", "load_problem", "load_vehicle",
+           "model_options", "replay_paper", "run_doe", "simulate", "solve_problem"]

@@ -33,6 +33,14 @@ def _parse_sets(items: list[str]) -> dict[str, float]:
     return out
 
 
+def _note_vehicle(path: str | Path | None) -> None:
+    """Name what a vehicle file changes against the packaged vehicle (stderr)."""
+    if path:
+        from .vehicle import vehicle_file_changes
+
+        print(f"hepsopt: vehicle {vehicle_file_changes(path)}", file=sys.stderr)
+
+
 def _out_dir(args: argparse.Namespace, command: str, name: str) -> Path:
     """The output folder, created and proven writable before any work."""
     return prepare_output_dir(Path(args.out) if args.out else Path("results") / command / name)
@@ -48,6 +56,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
     sets = _parse_sets(args.set)
     vehicle = load_vehicle(args.vehicle, sets)
+    _note_vehicle(args.vehicle)
     options = model_options(args.model)
     scenarios = SCENARIOS if args.scenario == "all" else (args.scenario,)
     # the paper's scenarios run at its four masses; --set mass_kg runs them at that mass alone
@@ -84,7 +93,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from .problems import load_problem
     from .solution_report import format_summary, limit_warning, limits_exceeded, write_solution
 
-    out = _out_dir(args, "solve", load_problem(args.problem).name)
+    loaded = load_problem(args.problem)
+    out = _out_dir(args, "solve", loaded.name)
+    _note_vehicle(args.vehicle or loaded.vehicle_path)
     problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle,
                                                     values=_parse_sets(args.set), model=args.model)
     paths = write_solution(result, problem, vehicle, model, out)
@@ -113,6 +124,7 @@ def cmd_doe(args: argparse.Namespace) -> int:
         raise InputError(f"--dask-local {args.dask_local}: allowed >= 1")
     if args.timeout_s is not None and not args.timeout_s > 0:
         raise InputError(f"--timeout-s {args.timeout_s:g}: allowed > 0")
+    _note_vehicle(args.vehicle)
     out, report, boundary = run_doe(
         args.problem, args.vary, design=args.design, samples=args.samples, seed=args.seed, mode=args.mode,
         model=args.model, vehicle=args.vehicle, values=_parse_sets(args.set), out=args.out, workers=args.workers,
@@ -151,6 +163,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from .vehicle import load_vehicle
 
     vehicle = load_vehicle(args.vehicle, _parse_sets(args.set))
+    _note_vehicle(args.vehicle)
     names = tuple(args.group) if args.group else None
     if names:
         known = {g.selector for g in GROUPS}

@@ -101,7 +101,8 @@ def parse_vary(text: str, design: str = "grid") -> Factor:
                     raise InputError(f"{where}: empty range (START = STOP with COUNT = {count})")
                 if count == 1 and start != stop:
                     raise InputError(f"{where}: COUNT = 1 takes START = STOP (or give one value: {name}={start:g})")
-                values = tuple(float(v) for v in np.linspace(start, stop, count))
+                # 12 digits: 0.2 + 2 * 0.2 is 0.6, not 0.6000000000000001, in the store and the reports
+                values = tuple(float(f"{v:.12g}") for v in np.linspace(start, stop, count))
             else:
                 if len(parts) != 2:
                     raise InputError(f"{where}: a {design} design takes a range LOW:HIGH")
@@ -276,6 +277,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
             solver = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
             _STATE.solvers[cfg] = solver
         if config.mode == "replay":
+            solver.check_geometry(vehicle, problem)
             metrics = replay_metrics(solver, parameter_vector(vehicle, problem), entries)
         else:
             cache = _STATE.solved.setdefault(cfg, []) if config.warm_start else None
@@ -751,9 +753,14 @@ def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] |
     row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
            "status": "", "evaluations": 0}
     try:
-        return _bisect(config, angle, group, sorted(ok), sorted(bad), sweep_range, tol, row)
+        out = _bisect(config, angle, group, sorted(ok), sorted(bad), sweep_range, tol, row)
     except HepsoptError as exc:
         return {**row, "status": f"not found: {exc}"}
+    above = [b for b in bad if out["friction_min"] is not None and b > out["friction_min"]]
+    if above:  # the bisection assumes that more friction never hurts: say where the sweep shows otherwise
+        out["status"] += (f"; infeasible again at mu = {', '.join(f'{b:g}' for b in sorted(above))} "
+                          "(feasibility is not monotone in friction here)")
+    return out
 
 
 def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float], bad: list[float],

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .doe import METRICS, Store
+from .doe import BOUNDARY_GROUPS, METRICS, SUCCESS, Store
 from .errors import InputError
 from .outdir import prepare_output_dir
 
@@ -43,20 +43,32 @@ def write_csv(meta: dict[str, Any], rows: list[dict[str, Any]], out: Path) -> Pa
         w.writerow([*cols, "validity"])
         for r in rows:
             outside = "; ".join(f"{e['model']} {e['quantity']} = {e['value']:.4g}" for e in r.get("validity") or [])
-            w.writerow([*("" if r.get(c) is None else r.get(c) for c in cols), outside])
+            w.writerow([*(_cell(r.get(c)) for c in cols), outside])
     return path
 
 
-def _grid(rows: list[dict[str, Any]], metric: str, scale: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _cell(v: Any) -> Any:
+    """A CSV cell: empty for None, a float to 12 significant digits (no 0.6000000000000001)."""
+    if v is None:
+        return ""
+    return f"{v:.12g}" if isinstance(v, float) else v
+
+
+def _grid(rows: list[dict[str, Any]], metric: str, scale: float
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(angles, frictions, metric where solved (NaN elsewhere), 1 where computed without a solution)."""
     angles = np.array(sorted({float(r["slipway_angle_deg"]) for r in rows}))
     frictions = np.array(sorted({float(r["friction"]) for r in rows}))
     z = np.full((frictions.size, angles.size), np.nan)
+    failed = np.full_like(z, np.nan)
     for r in rows:
-        if r["status"] == "optimal" and r.get(metric) is not None:
-            i = int(np.argmin(np.abs(frictions - float(r["friction"]))))
-            j = int(np.argmin(np.abs(angles - float(r["slipway_angle_deg"]))))
+        i = int(np.argmin(np.abs(frictions - float(r["friction"]))))
+        j = int(np.argmin(np.abs(angles - float(r["slipway_angle_deg"]))))
+        if r["status"] in SUCCESS and r.get(metric) is not None:
             z[i, j] = float(r[metric]) * scale
-    return angles, frictions, z
+        elif r["status"] not in SUCCESS:
+            failed[i, j] = 1.0
+    return angles, frictions, z, failed
 
 
 def _edges(centres: np.ndarray) -> np.ndarray:
@@ -66,10 +78,34 @@ def _edges(centres: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * centres[0] - mid[0]], mid, [2 * centres[-1] - mid[-1]]])
 
 
+def _panels(meta: dict[str, Any], rows: list[dict[str, Any]], group: str | None
+            ) -> list[tuple[str, list[dict[str, Any]], list[float]]]:
+    """(title, rows, group values of the boundary drawn there) per panel: one per value of the third
+    factor on a grid; on a sampled design one per bin of its range (the boundary's bin centres)."""
+    if group is None:
+        return [("", rows, [])]
+    if meta.get("design") == "grid":
+        values = sorted({float(r[group]) for r in rows})
+        return [(f"{group} = {v:g}", [r for r in rows if math.isclose(float(r[group]), v)], [v]) for v in values]
+    lo, hi = meta["ranges"][group]
+    width = (hi - lo) / BOUNDARY_GROUPS
+    panels = []
+    for k in range(BOUNDARY_GROUPS):
+        a, b = lo + k * width, lo + (k + 1) * width
+        sub = [r for r in rows if a <= float(r[group]) < b or (k == BOUNDARY_GROUPS - 1 and float(r[group]) == b)]
+        panels.append((f"{group} {a:.4g} to {b:.4g}", sub, [float(f"{a + 0.5 * width:.6g}")]))
+    return panels
+
+
 def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[dict[str, Any]],
               out: Path) -> list[Path]:
-    """Heat maps of the egress time and energy over angle x friction, one panel per value of a third
-    factor (the payload, say), with the feasibility boundary; grey cells are infeasible or failed."""
+    """Maps of the egress time and energy over angle x friction, with the feasibility boundary; one
+    panel per value of a third factor (a grid) or per third of its range (a sampled design).
+
+    A grid is drawn as cells: coloured where solved, grey (with x) where computed without a solution,
+    white where nothing was computed. A sampled design (lhs, sobol) is drawn as its points (an x where
+    there is no solution): a sample says nothing about the cells around it.
+    """
     factors = meta.get("factors", [])
     if "slipway_angle_deg" not in factors or "friction" not in factors or not rows:
         return []
@@ -77,44 +113,73 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import ListedColormap
 
     others = [f for f in factors if f not in ("slipway_angle_deg", "friction")]
-    group = others[0] if len(others) == 1 else None
     if len(others) > 1:
         return []
-    values = sorted({float(r[group]) for r in rows}) if group else [None]
+    group = others[0] if others else None
+    gridded = meta.get("design") == "grid"
+    panels = _panels(meta, rows, group)
     paths = []
-    title = f"{Path(str(meta.get('problem', ''))).stem} ({meta.get('mode', 'optimal')})"
+    title = f"{Path(str(meta.get('problem', ''))).stem} ({meta.get('mode', 'optimal')}, {meta.get('design')})"
+    a_lo, a_hi = meta["ranges"]["slipway_angle_deg"]
+    f_lo, f_hi = meta["ranges"]["friction"]
     for metric, label, scale in MAPS:
-        n = len(values)
-        fig, axes = plt.subplots(1, n, figsize=(4.6 * n + 1.0, 4.2), squeeze=False, sharey=True)
-        finite = [float(r[metric]) * scale for r in rows if r["status"] == "optimal" and r.get(metric) is not None]
+        n = len(panels)
+        fig, axes = plt.subplots(1, n, figsize=(4.2 * n + 1.2, 4.4), squeeze=False, sharey=True,
+                                 layout="constrained")
+        finite = [float(r[metric]) * scale for r in rows if r["status"] in SUCCESS and r.get(metric) is not None]
         vmin, vmax = (min(finite), max(finite)) if finite else (0.0, 1.0)
-        mesh = None
-        for ax, v in zip(axes[0], values, strict=True):
-            sub = [r for r in rows if group is None or math.isclose(float(r[group]), v)]
-            angles, frictions, z = _grid(sub, metric, scale)
-            ax.set_facecolor("0.82")
-            mesh = ax.pcolormesh(_edges(angles), _edges(frictions), np.ma.masked_invalid(z), cmap="viridis",
-                                 vmin=vmin, vmax=vmax, shading="flat")
-            for r in sub:
-                if r["status"] != "optimal":
-                    ax.plot(float(r["slipway_angle_deg"]), float(r["friction"]), "x", color="0.3", ms=6)
-            b = [row for row in boundary if group is None or (row["group_value"] is not None
-                                                              and math.isclose(row["group_value"], v))]
-            b = [row for row in b if row["friction_min"] is not None]
+        artist = None
+        for ax, (name, sub, gvalues) in zip(axes[0], panels, strict=True):
+            bad = [r for r in sub if r["status"] not in SUCCESS]
+            if gridded and sub:
+                angles, frictions, z, failed = _grid(sub, metric, scale)
+                ea, ef = _edges(angles), _edges(frictions)
+                ax.pcolormesh(ea, ef, np.ma.masked_invalid(failed), cmap=ListedColormap(["0.78"]), shading="flat")
+                artist = ax.pcolormesh(ea, ef, np.ma.masked_invalid(z), cmap="viridis", vmin=vmin, vmax=vmax,
+                                       shading="flat")
+                y_lo, y_hi, x_lo, x_hi = ef[0], ef[-1], ea[0], ea[-1]
+            else:
+                ok = [r for r in sub if r["status"] in SUCCESS and r.get(metric) is not None]
+                if ok:
+                    artist = ax.scatter([float(r["slipway_angle_deg"]) for r in ok], [float(r["friction"]) for r in ok],
+                                        c=[float(r[metric]) * scale for r in ok], cmap="viridis", vmin=vmin,
+                                        vmax=vmax, s=36, edgecolors="k", linewidths=0.3)
+                pad_a, pad_f = 0.03 * (a_hi - a_lo), 0.03 * (f_hi - f_lo)
+                y_lo, y_hi, x_lo, x_hi = f_lo - pad_f, f_hi + pad_f, a_lo - pad_a, a_hi + pad_a
+            if bad:
+                ax.plot([float(r["slipway_angle_deg"]) for r in bad], [float(r["friction"]) for r in bad], "x",
+                        color="0.25", ms=6, label="computed: no solution")
+            b = [row for row in boundary if row["friction_min"] is not None and (
+                group is None or (row["group_value"] is not None
+                                  and any(math.isclose(row["group_value"], g) for g in gvalues)))]
             if b:
-                ax.plot([row["slipway_angle_deg"] for row in b], [row["friction_min"] for row in b], "o-",
-                        color="crimson", lw=2, ms=4, label="least friction to climb (bisection)")
-                ax.legend(loc="upper left", fontsize=7)
+                at = f" at {group} = {gvalues[0]:.4g}" if group and not gridded else ""
+                ax.plot([row["slipway_angle_deg"] for row in b], [row["friction_min"] for row in b], "-",
+                        color="crimson", lw=2, label=f"least friction to climb{at}")
+                exact = [row for row in b if str(row["status"]).startswith("bisection")]
+                floor = [row for row in b if not str(row["status"]).startswith("bisection")]
+                ax.plot([row["slipway_angle_deg"] for row in exact], [row["friction_min"] for row in exact], "o",
+                        color="crimson", ms=4)
+                if floor:
+                    ax.plot([row["slipway_angle_deg"] for row in floor], [row["friction_min"] for row in floor], "v",
+                            color="crimson", mfc="white", ms=6, label="climbs at the least friction allowed")
+                y_lo = min(y_lo, min(row["friction_min"] for row in b) - 0.02)
+            if b or bad:
+                ax.legend(loc="best", fontsize=7, framealpha=0.85)
             ax.set_xlabel("slipway angle (deg)")
-            if group:
-                ax.set_title(f"{group} = {v:g}", fontsize=9)
-            low = min([_edges(frictions)[0], *[row["friction_min"] - 0.02 for row in b]])
-            ax.set_ylim(max(low, 0.0), _edges(frictions)[-1])
+            if name:
+                ax.set_title(name, fontsize=9)
+            ax.set_xlim(x_lo, x_hi)
+            ax.set_ylim(max(y_lo, 0.0), y_hi)
         axes[0][0].set_ylabel("tyre-ground friction mu (-)")
-        fig.colorbar(mesh, ax=axes[0].tolist(), label=label)
-        fig.suptitle(f"{title}: {label}; x / grey = no solution", fontsize=10)
+        if artist is not None:
+            fig.colorbar(artist, ax=axes[0].tolist(), label=label)
+        key = ("grey cells with x: computed, no solution; white: not computed" if gridded
+               else "each dot a sample, x: no solution")
+        fig.suptitle(f"{title}: {label}" + ("; " if n > 1 else "\n") + key, fontsize=9)
         path = out / f"map_{metric}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
@@ -173,7 +238,7 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
             lines.append(f"| {b['slipway_angle_deg']:g} |{cell} {_fmt(b['friction_min'], 3)} | {b['status']} | "
                          f"{b['evaluations']} |")
         lines.append("")
-    ok = [r for r in rows if r["status"] == "optimal" and r.get("final_time_s") is not None]
+    ok = [r for r in rows if r["status"] in SUCCESS and r.get("final_time_s") is not None]
     if ok:
         def where(r: dict[str, Any]) -> str:
             return ", ".join(f"{n} = {_fmt(float(r[n]))}" for n in factors)
@@ -182,7 +247,7 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
                                            ("energy_J", "battery energy", 1e-3, "kJ"),
                                            ("peak_power_W", "peak shaft power", 1e-3, "kW"),
                                            ("peak_traction_use", "peak traction use", 100.0, "%"),
-                                           ("min_normal_load_N", "least axle load", 1.0, "N")):
+                                           ("min_normal_load_N", "axle load (the lesser axle)", 1.0, "N")):
             vals = [r for r in ok if r.get(metric) is not None]
             if not vals:
                 continue
@@ -197,7 +262,7 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
         lines += [f"Time per point: median {np.median(times):.3f} s, longest {max(times):.2f} s."]
     lines += ["", "## Validity of the empirical models", ""]
     lines += _validity_lines(rows, factors)
-    bad = [r for r in rows if r["status"] not in ("optimal", "infeasible")]
+    bad = [r for r in rows if r["status"] not in (*SUCCESS, "infeasible")]
     if bad:
         lines += ["", "## Points without a result", ""]
         lines += [f"- {', '.join(f'{n} = {_fmt(float(r[n]))}' for n in factors)}: {r['status']}: {r['message']}"

@@ -211,6 +211,18 @@ class EgressSolver:
                 f"binding limit: {limit}")
 
     # --- solve --------------------------------------------------------------------------------------
+    def check_geometry(self, vehicle: Vehicle, problem: Problem | None = None) -> None:
+        """Raise an :class:`InputError` when the problem's geometry does not hold at this vehicle: the
+        wedge does not fit the slipway, or the egress ends before the hull has left the water."""
+        problem = problem or self.problem
+        if "transition" in problem.phases:
+            _check_wedge_fits(vehicle, problem, self.options)
+        if "land" in problem.phases and "transition" in problem.phases:
+            s_em = float(mission.emergence_distance(parameter_vector(vehicle, problem), self.options))
+            if problem.parameters["end_distance_m"] <= s_em + 0.05:
+                raise InputError(f"end_distance_m = {problem.parameters['end_distance_m']:g} must exceed the point "
+                                 f"where the hull leaves the water, s = {s_em:.2f} m (+0.05 m), at this angle and mass")
+
     def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
               refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None) -> SolveResult:
         """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
@@ -234,13 +246,7 @@ class EgressSolver:
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
                   "iterations": 0}
         t_start = time.perf_counter()
-        if "transition" in problem.phases:
-            _check_wedge_fits(vehicle, problem, self.options)
-        if "land" in problem.phases and "transition" in problem.phases:
-            s_em = float(mission.emergence_distance(p, self.options))
-            if problem.parameters["end_distance_m"] <= s_em + 0.05:
-                raise InputError(f"end_distance_m = {problem.parameters['end_distance_m']:g} must exceed the point "
-                                 f"where the hull leaves the water, s = {s_em:.2f} m (+0.05 m), at this angle and mass")
+        self.check_geometry(vehicle, problem)
         if start is None and warm:
             start = self._last
         run = None
