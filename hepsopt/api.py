@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 from .doe import SweepConfig, SweepReport, SweepSpec, compute_boundary, parse_vary, run_sweep
+from .doe_report import write_reports
 from .egress import EgressSolver, SolveResult
 from .problems import Problem, find_problem, load_problem
 from .vehicle import Vehicle
@@ -33,15 +34,16 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
             values: dict[str, float] | None = None, out: str | Path | None = None, workers: int | None = None,
             scheduler: str | None = None, dask_local: int | None = None, timeout_s: float | None = None,
             boundary: bool = True, progress: bool = True, warm_start: bool = False, retry_failed: bool = False,
-            ) -> tuple[Path, SweepReport, list[dict]]:
+            reports: bool = True) -> tuple[Path, SweepReport, list[dict]]:
     """Run (or resume) a sweep and its feasibility boundary; every argument checked before any work.
 
     The arguments are ``hepsopt doe``'s flags, with its defaults: ``vary`` the ``--vary`` texts,
     ``values`` the ``--set`` values by name, ``workers`` the number of processes (default: the cores;
     a script needs no ``if __name__ == "__main__"`` guard), ``warm_start``: see
-    :class:`hepsopt.doe.SweepConfig`, ``retry_failed``: run the points that failed or timed out again.
-    Returns (output folder, report, boundary rows); ``report.interrupted`` after Ctrl-C (then the
-    boundary is what was stored before it).
+    :class:`hepsopt.doe.SweepConfig`, ``retry_failed``: run the points that failed or timed out again,
+    ``reports``: write results.csv, the maps and summary.md (:func:`hepsopt.doe_report.write_reports`)
+    at the end. Returns (output folder, report, boundary rows); ``report.interrupted`` after Ctrl-C
+    (then the boundary is what was stored before it and no report is written).
     """
     path = str(find_problem(problem))
     fixed = tuple(sorted((values or {}).items()))
@@ -57,4 +59,6 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     if boundary and not report.interrupted:
         rows, report.interrupted = compute_boundary(spec, folder, workers=n_workers, scheduler=scheduler,
                                                     dask_local=dask_local, progress=progress)
+    if reports and not report.interrupted:
+        write_reports(folder)
     return folder, report, rows

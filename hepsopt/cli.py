@@ -115,7 +115,6 @@ def cmd_solve(args: argparse.Namespace) -> int:
 def cmd_doe(args: argparse.Namespace) -> int:
     from .api import run_doe
     from .doe import Store
-    from .doe_report import write_reports
     from .physics.validity import warn
 
     if args.workers is not None and args.workers < 1:
@@ -142,10 +141,10 @@ def cmd_doe(args: argparse.Namespace) -> int:
         group = f", {b['group_value']:g}" if b["group_value"] is not None else ""
         mu = f"{b['friction_min']:.3f}" if b["friction_min"] is not None else "none"
         print(f"least friction at {b['slipway_angle_deg']:g} deg{group}: {mu} ({b['status']})")
-    paths = write_reports(out)
-    with Store(out / "doe.sqlite") as store:
+    with Store(out / "doe.sqlite", readonly=True) as store:
         warn(e for r in store.rows() for e in r["validity"])
-    print(f"wrote {out}/doe.sqlite, " + ", ".join(p.name for p in paths))
+    print(f"wrote {out}/doe.sqlite, results.csv, " + ", ".join(p.name for p in sorted(out.glob("map_*.png")))
+          + ", summary.md")
     return 0
 
 
@@ -282,7 +281,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()  # inside the try: a reader gone away shows here, not at the exit
+        return code
     except HepsoptError as exc:
         print(f"hepsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code

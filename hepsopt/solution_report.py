@@ -38,30 +38,33 @@ def peak_metrics(outputs: list[dict[str, np.ndarray]]) -> dict[str, float | None
 def limits_exceeded(res: SolveResult, phase_names: tuple[str, ...], options: ModelOptions) -> list[dict[str, Any]]:
     """The physical limits a model preset does not enforce that the solution goes past: today the tyre
     adhesion limit (``traction_limit = off``, the paper's choice). One entry per limit: its name, the
-    peak use (1 = at the limit) and where (phase, t, s); empty when every limit is enforced or kept."""
+    largest excess ``excess_N`` (wheel force - mu*N_rear, N) and where (phase, t, s), and the peak use
+    (as ``peak_traction_use``); empty when every limit is enforced or kept."""
     if options.traction_limit == "on":
         return []
     worst: tuple[float, str, float, float] | None = None
+    peak_use = 0.0
     for name, o in zip(phase_names, res.outputs, strict=True):
-        if "traction_use" not in o or o["t"].size < 2:
+        if "F_traction_max" not in o or o["t"].size < 2:
             continue
-        use = np.asarray(o["traction_use"], float)[1:]  # at the toe (N_rear = 0) the ratio means nothing
-        i = int(np.argmax(use))
-        if worst is None or use[i] > worst[0]:
-            worst = (float(use[i]), name, float(o["t"][i + 1]), float(o["s"][i + 1]))
-    if worst is None or worst[0] <= 1.0:
+        excess = np.asarray(o["F_wheel"], float) - np.asarray(o["F_traction_max"], float)
+        i = int(np.argmax(excess))
+        if worst is None or excess[i] > worst[0]:
+            worst = (float(excess[i]), name, float(o["t"][i]), float(o["s"][i]))
+        peak_use = max(peak_use, float(np.max(o["traction_use"][1:])))
+    if worst is None or worst[0] <= 0.0:
         return []
-    use, phase, t, s_m = worst
+    excess_n, phase, t, s_m = worst
     return [{"limit": "tyre adhesion: wheel force <= mu*N_rear", "option": "traction_limit = off",
-             "peak_use": use, "where": {"phase": phase, "t_s": t, "s_m": s_m}}]
+             "excess_N": excess_n, "peak_use": peak_use, "where": {"phase": phase, "t_s": t, "s_m": s_m}}]
 
 
 def limit_warning(entry: dict[str, Any]) -> str:
     """The terminal line of one :func:`limits_exceeded` entry."""
     w = entry["where"]
-    return (f"hepsopt: warning: {entry['option']} (the model does not enforce it): {entry['limit']} is exceeded, "
-            f"{100 * entry['peak_use']:.0f} % of the limit ({w['phase']}, t = {w['t_s']:.3g} s, "
-            f"s = {w['s_m']:.3g} m); a real tyre would slip")
+    return (f"hepsopt: warning: {entry['option']} (the model does not enforce it): {entry['limit']} is exceeded by "
+            f"up to {entry['excess_N']:.0f} N ({w['phase']}, t = {w['t_s']:.3g} s, s = {w['s_m']:.3g} m; peak use "
+            f"{100 * entry['peak_use']:.0f} % of mu*N_rear); a real tyre would slip there")
 
 
 def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, Any]:

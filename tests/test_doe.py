@@ -160,7 +160,7 @@ def test_replay_points_match_the_envelope_simulation_and_processes_agree(tmp_pat
     vary = ["slipway_angle_deg=4:10:3", "friction=0.5"]
     counts1, a = _replay_times(tmp_path / "a", vary, workers=1)
     counts2, b = _replay_times(tmp_path / "b", vary, workers=2)
-    assert counts1 == counts2 == {"optimal": 3}
+    assert counts1 == counts2 == {"simulated": 3}
     assert a.keys() == b.keys() and all(a[k] == pytest.approx(b[k], rel=1e-12) for k in a)
     problem = load_problem("min_time_egress").with_values({"slipway_angle_deg": 7.0, "friction": 0.5})
     run = EgressSolver(problem).envelope(parameter_vector(problem.vehicle(), problem))
@@ -182,7 +182,7 @@ def test_dask_clusters_give_the_serial_numbers(tmp_path):
     vary = ["slipway_angle_deg=6,10", "friction=0.5"]
     counts_d, d = _replay_times(tmp_path / "d", vary, dask_local=2)
     counts_s, s = _replay_times(tmp_path / "s", vary, workers=1)
-    assert counts_d == counts_s == {"optimal": 2}
+    assert counts_d == counts_s == {"simulated": 2}
     assert all(d[k] == pytest.approx(s[k], rel=1e-12) for k in s)
     # an existing cluster by its scheduler's address (--scheduler tcp://HOST:PORT)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",

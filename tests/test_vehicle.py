@@ -57,9 +57,9 @@ def test_malformed_and_missing_files(tmp_path):
         load_vehicle(bad)
     with pytest.raises(InputError, match="file not found"):
         load_vehicle(tmp_path / "none.toml")
-    partial = tmp_path / "partial.toml"
-    partial.write_text("[chassis]\nmass_kg = 800.0\n")
-    with pytest.raises(InputError, match="missing parameters"):
+    partial = tmp_path / "partial.toml"  # a partial file is a variant of the packaged vehicle, still validated
+    partial.write_text("[chassis]\nmass_kg = 800.0\nwheelbase_m = -1.0\n")
+    with pytest.raises(InputError, match="wheelbase_m"):
         load_vehicle(partial)
 
 
