@@ -62,8 +62,9 @@ def limits_exceeded(res: SolveResult, phase_names: tuple[str, ...], options: Mod
 def limit_warning(entry: dict[str, Any]) -> str:
     """The terminal line of one :func:`limits_exceeded` entry."""
     w = entry["where"]
+    s_m = round(w["s_m"], 2) + 0.0  # no "-0.00"
     return (f"hepsopt: warning: {entry['option']} (the model does not enforce it): {entry['limit']} is exceeded by "
-            f"up to {entry['excess_N']:.0f} N ({w['phase']}, t = {w['t_s']:.3g} s, s = {w['s_m']:.3g} m; peak use "
+            f"up to {entry['excess_N']:.0f} N ({w['phase']}, t = {w['t_s']:.2f} s, s = {s_m:.2f} m; peak use "
             f"{100 * entry['peak_use']:.0f} % of mu*N_rear); a real tyre would slip there")
 
 
