@@ -128,6 +128,20 @@ def _each(outputs: list[dict], phase_names: tuple[str, ...]):  # noqa: ANN202
         yield name, o, _PHASE_COLOURS.get(name, "k")
 
 
+def _motor_speed(phase: str, o: dict) -> np.ndarray:
+    """The motor speed (rad/s) of a phase: through the propeller's path in the water, the wheels' ashore."""
+    return o["omega_prop"] if phase == "water" else o["omega_wheel"]
+
+
+def motor_envelope(outputs: list[dict], phase_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """The motor's envelope min(T_max, P_max/w) as (rpm, N*m), over every motor speed the solution
+    reaches (the propeller's in the water, the wheels' on land) and 15 % beyond."""
+    t_max, p_max = float(outputs[0]["T_max"][0]), float(outputs[0]["P_max"][0])
+    w_top = max(float(np.max(_motor_speed(name, o))) for name, o, _ in _each(outputs, phase_names))
+    w = np.linspace(1.0, w_top * 1.15 + 50.0, 300)
+    return w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w)
+
+
 def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     """Figures of an optimal solution: motion, motor envelope, traction, draft/buoyancy, resistances."""
     paths = []
@@ -153,14 +167,9 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
         a1.plot(o["t"], o["T_max"], color="k", lw=0.8)
         a2.plot(o["t"], o["P_shaft"] / 1e3, color=c, label=name)
         a2.plot(o["t"], o["P_max"] / 1e3, color="k", lw=0.8)
-        omega = o["omega_prop"] if name == "water" else o["omega_wheel"]
-        a3.plot(omega * 60 / (2 * np.pi), o["T_motor"], color=c, label=name)
-    t_max, p_max = float(outputs[0]["T_max"][0]), float(outputs[0]["P_max"][0])
-    # the envelope over every motor speed plotted (the propeller's in the water, the wheels' on land)
-    w_top = max(float(np.max(o["omega_prop"] if name == "water" else o["omega_wheel"]))
-                for name, o, _ in _each(outputs, phase_names))
-    w = np.linspace(1.0, w_top * 1.15 + 50.0, 200)
-    a3.plot(w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w), "k", lw=1.0, label="envelope min(T_max, P_max/w)")
+        a3.plot(_motor_speed(name, o) * 60 / (2 * np.pi), o["T_motor"], color=c, lw=2.2, label=name, zorder=3)
+    rpm, torque = motor_envelope(outputs, phase_names)
+    a3.plot(rpm, torque, color="0.35", ls="--", lw=1.0, label="envelope min(T_max, P_max/w)", zorder=2)
     a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
     a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
     a3.set(xlabel="motor speed (rpm)", ylabel="total motor torque (N*m)", title="torque-speed plane")

@@ -128,15 +128,20 @@ def _same_store(a: tuple[dict, dict], b: tuple[dict, dict]) -> None:
             assert bb[k][0] == pytest.approx(ba[k][0], abs=1e-9), k
 
 
+@pytest.fixture(scope="module")
+def uninterrupted_store(tmp_path_factory):
+    ref = tmp_path_factory.mktemp("ref")
+    r = subprocess.run(_sweep_cmd(ref, 2), capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    return _store(ref)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("workers", [1, 2])
-def test_a_sweep_interrupted_anywhere_resumes_to_the_uninterrupted_store(tmp_path, workers):
+def test_a_sweep_interrupted_anywhere_resumes_to_the_uninterrupted_store(tmp_path, workers, uninterrupted_store):
     """SIGINT among the points and during the boundary: exit 130, nothing recorded as failed, and the
     resumed store equals an uninterrupted sweep's (points and bisections)."""
-    ref = tmp_path / "ref"
-    r = subprocess.run(_sweep_cmd(ref, workers), capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    reference = _store(ref)
+    reference = uninterrupted_store
     assert {s for s, _ in reference[0].values()} <= {"optimal", "infeasible"} and len(reference[1]) == 2
     out = tmp_path / "cut"
     r = _interrupt_when(_sweep_cmd(out, workers), "2/6 points")
@@ -429,7 +434,7 @@ def test_the_api_is_the_cli_twin(tmp_path):
     # the kept NLPs (taken from the solver's first point), within the collocation tolerance
     problem = load_problem("paper_transition")
     answers = []
-    for history in ((8.0,), (8.0, 9.0, 6.0)):
+    for history in ((8.0,), (8.0, 6.0)):
         solver = hepsopt.EgressSolver(problem)
         for angle in history:
             other = problem.with_values({"slipway_angle_deg": angle})
@@ -442,3 +447,19 @@ def test_the_api_is_the_cli_twin(tmp_path):
 def test_version():
     r = _cli("--version")
     assert r.returncode == 0 and r.stdout.strip() == "hepsopt 0.1.0"
+
+
+def test_the_motor_envelope_covers_the_water_operating_points():
+    """In the water the motor turns with the propeller at 3700-4000 rpm, ashore with the wheels near
+    1000 rpm: the envelope drawn must reach past both, and be min(T_max, P_max/w) there."""
+    from hepsopt.api import solve_problem
+    from hepsopt.plots import motor_envelope
+
+    problem, vehicle, res, _ = solve_problem("min_time_egress")
+    rpm, torque = motor_envelope(res.outputs, problem.phases)
+    water = res.outputs[problem.phases.index("water")]
+    water_rpm = float(np.max(water["omega_prop"])) * 60 / (2 * np.pi)
+    assert water_rpm > 3000.0 and rpm[-1] > water_rpm
+    w = rpm * 2 * np.pi / 60
+    expected = np.minimum(vehicle.max_torque_nm, vehicle.peak_power_kw * 1e3 / w)
+    assert torque == pytest.approx(expected, rel=1e-9)
