@@ -93,11 +93,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from .problems import load_problem
     from .solution_report import format_summary, limit_warning, limits_exceeded, write_solution
 
-    loaded = load_problem(args.problem)
+    sets = _parse_sets(args.set)
+    loaded = load_problem(args.problem).with_values(sets)  # bad input fails before the folder is made
+    loaded.vehicle(args.vehicle)
     out = _out_dir(args, "solve", loaded.name)
     _note_vehicle(args.vehicle or loaded.vehicle_path)
-    problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle,
-                                                    values=_parse_sets(args.set), model=args.model)
+    problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle, values=sets,
+                                                    model=args.model)
     paths = write_solution(result, problem, vehicle, model, out)
     paths += plot_solution(result.outputs, problem.phases, out, problem.name)
     for ps in result.passes:

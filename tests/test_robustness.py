@@ -200,6 +200,9 @@ def test_outputs_are_checked_before_any_work(tmp_path):
     r = _cli("doe", "paper_transition", "--vary", "friction=0.4,0.6", "--out", str(a_file))
     _one_line_error(r, 2, "is a file")
     _one_line_error(_cli("calibrate", "--group", "land", "--out", str(tmp_path)), 2, "is a folder")
+    r = _cli("solve", "paper_transition", "--set", "friction=7", "--out", str(tmp_path / "never"))
+    _one_line_error(r, 2, "friction")
+    assert not (tmp_path / "never").exists()  # bad input fails before the output folder is made
 
 
 def _read_only(folder: Path, *args: str) -> subprocess.CompletedProcess:

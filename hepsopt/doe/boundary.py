@@ -1,0 +1,163 @@
+"""The feasibility boundary: the least tyre-ground friction to climb, bisected per angle."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import HepsoptError, InputError, SolverError
+from ..vehicle import FIELDS
+from .designs import point_key
+from .executors import execute
+from .point import SUCCESS, SweepConfig, run_point
+from .progress import Progress
+from .store import Store, boundary_key
+from .sweep import SweepSpec
+
+#: a sampled design's boundary is bisected on this many angles (and group values) across the swept ranges
+BOUNDARY_ANGLES = 5
+BOUNDARY_GROUPS = 3
+
+
+def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
+    """Whether the problem has a solution at ``point`` (in this process, on the worker's built NLPs)."""
+    coords = [point["slipway_angle_deg"] / 45.0, point["friction"] / 1.5]
+    res = run_point(config, point, coords)
+    if res.status == "invalid":
+        raise InputError(res.message)
+    if res.status in ("failed", "timeout"):
+        raise SolverError(f"the solve at {point_key(point)} {res.status}: {res.message}")
+    return res.status in SUCCESS
+
+
+def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float],
+                   bad: list[float], sweep_range: tuple[float, float], tol: float = 0.005) -> dict[str, Any]:
+    """The least tyre-ground friction that lets the vehicle climb at ``angle`` (and ``group``), by bisection:
+    one task of a sweep's boundary (in a worker process, on its built NLPs). Never raises for a known failure
+    (the row says why it has no value); Ctrl-C raises :class:`KeyboardInterrupt`.
+
+    ``ok``/``bad``: frictions already solved / proven infeasible there; the bracket is the least solved one
+    and the greatest infeasible one below it; without them it is the swept range ``sweep_range``, widened to
+    the friction's allowed range (0.05 to 1.5) where the answer lies outside. ``tol``: the bracket's final width.
+    """
+    row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
+           "status": "", "evaluations": 0}
+    try:
+        out = _bisect(config, angle, group, sorted(ok), sorted(bad), sweep_range, tol, row)
+    except HepsoptError as exc:
+        return {**row, "status": f"not found: {exc}"}
+    above = [b for b in bad if out["friction_min"] is not None and b > out["friction_min"]]
+    if above:  # the bisection assumes that more friction never hurts: say where the sweep shows otherwise
+        out["status"] += (f"; infeasible again at mu = {', '.join(f'{b:g}' for b in sorted(above))} "
+                          "(feasibility is not monotone in friction here)")
+    return out
+
+
+def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float], bad: list[float],
+            sweep_range: tuple[float, float], tol: float, row: dict[str, Any]) -> dict[str, Any]:
+    spec = FIELDS["friction"]
+    base = {"slipway_angle_deg": angle}
+    if group is not None:
+        base[group[0]] = group[1]
+
+    def feasible(mu: float) -> bool:
+        row["evaluations"] += 1
+        return feasible_at(config, {**base, "friction": mu})
+
+    hi = ok[0] if ok else None
+    lo = max((b for b in bad if hi is None or b < hi), default=None)
+    if hi is None:
+        for mu in dict.fromkeys((sweep_range[1], spec.high)):
+            if lo is not None and mu <= lo:
+                continue
+            if feasible(mu):
+                hi = mu
+                break
+            lo = mu
+        if hi is None:
+            return {**row, "status": f"infeasible at every friction up to {spec.high:g}"}
+    if lo is None:
+        for mu in dict.fromkeys((sweep_range[0], spec.low)):
+            if mu >= hi:
+                continue
+            if not feasible(mu):
+                lo = mu
+                break
+            hi = mu
+        if lo is None:
+            return {**row, "friction_min": hi, "status": f"feasible down to the lowest allowed friction {spec.low:g}"}
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if feasible(mid):
+            hi = mid
+        else:
+            lo = mid
+    return {**row, "friction_min": hi, "status": f"bisection to {tol:g}"}
+
+
+def boundary_plan(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[tuple[float, tuple[str, float] | None]]:
+    """The (angle, group) pairs the boundary is bisected at: a grid's own angles (and values of its third
+    factor); for a sampled design a small grid over the swept ranges (:data:`BOUNDARY_ANGLES` angles,
+    :data:`BOUNDARY_GROUPS` bin centres of the third factor), not one bisection per sample. Empty when
+    the sweep does not vary both the angle and the friction, or varies more than three factors."""
+    by_name = {f.name: f for f in spec.factors}
+    if "slipway_angle_deg" not in by_name or "friction" not in by_name or len(by_name) > 3:
+        return []
+    other = next((f for n, f in by_name.items() if n not in ("slipway_angle_deg", "friction")), None)
+    angle = by_name["slipway_angle_deg"]
+    if spec.design == "grid":
+        angles = sorted(angle.values)
+        groups = sorted(other.values) if other else []
+    else:
+        angles = [float(f"{a:.6g}") for a in np.linspace(angle.low, angle.high, BOUNDARY_ANGLES)]
+        width = (other.high - other.low) / BOUNDARY_GROUPS if other else 0.0
+        groups = [float(f"{other.low + (i + 0.5) * width:.6g}") for i in range(BOUNDARY_GROUPS)] if other else []
+    pairs: list[tuple[float, tuple[str, float] | None]] = []
+    for g in (groups or [None]):
+        pairs += [(a, (other.name, g) if other is not None and g is not None else None) for a in angles]
+    return pairs
+
+
+def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str | None = None,
+                     dask_local: int | None = None, progress: bool = True) -> tuple[list[dict[str, Any]], bool]:
+    """The feasibility boundary of a finished sweep (least friction per angle and value of a third factor),
+    its bisections run in parallel like the points and each stored as it finishes; bisections already in
+    the store are reused. Returns (the boundary rows of :func:`boundary_plan`, interrupted)."""
+    store = Store(Path(out) / "doe.sqlite")
+    try:
+        rows = store.rows()
+        plan = boundary_plan(spec, rows)
+        if not plan:
+            return [], False
+        friction = next(f for f in spec.factors if f.name == "friction")
+        stored = {b["key"]: b for b in store.boundary()}
+        tasks = []
+        for angle, group in plan:
+            if boundary_key(angle, group[1] if group else None) in stored:
+                continue
+            here = [r for r in rows if math.isclose(r["slipway_angle_deg"], angle)
+                    and (group is None or math.isclose(r[group[0]], group[1]))]
+            ok = [r["friction"] for r in here if r["status"] in SUCCESS]
+            bad = [r["friction"] for r in here if r["status"] == "infeasible"]
+            tasks.append((spec.config, angle, group, ok, bad, (friction.low, friction.high)))
+        bar = Progress(len(plan), len(plan) - len(tasks), noun="boundary bisections", bad="not found") \
+            if progress and tasks else None
+        interrupted = False
+        results = execute(least_friction, tasks, workers, scheduler, dask_local)
+        try:
+            for row in results:
+                store.add_boundary(row)
+                if bar:
+                    bar.update(row["friction_min"] is not None)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            results.close()
+        stored = {b["key"]: b for b in store.boundary()}
+        keys = [boundary_key(a, g[1] if g else None) for a, g in plan]
+        return [stored[k] for k in keys if k in stored], interrupted
+    finally:
+        store.close()

@@ -1,0 +1,115 @@
+"""Where tasks run: in this process, a pool of spawned processes or a Dask cluster."""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing as mp
+import sys
+import types
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from typing import Any
+
+from .. import interrupt
+from ..errors import InputError
+
+
+def require_dask() -> None:
+    """Raise an :class:`InputError` when dask.distributed is not installed."""
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise InputError("--scheduler/--dask-local need dask.distributed: pip install 'hepsopt[dask]'") from None
+
+
+class _WorkerProcess(mp.context.SpawnProcess):
+    """A spawned worker that does not re-run the parent's ``__main__``: the tasks are functions of this
+    module, so a script calling :func:`run_sweep` needs no ``if __name__ == "__main__"`` guard, and its
+    top level is not executed again in every worker."""
+
+    @staticmethod
+    def _Popen(process_obj: Any) -> Any:  # noqa: N802 (multiprocessing's name)
+        main = sys.modules["__main__"]
+        sys.modules["__main__"] = types.ModuleType("__main__")
+        try:
+            return mp.context.SpawnProcess._Popen(process_obj)
+        finally:
+            sys.modules["__main__"] = main
+
+
+class _WorkerContext(mp.context.SpawnContext):
+    Process = _WorkerProcess
+
+
+def execute(fn: Callable[..., Any], tasks: list[tuple], workers: int = 1, scheduler: str | None = None,
+            dask_local: int | None = None) -> Iterator[Any]:
+    """``fn(*task)`` for every task, results in the order they finish: in this process, in a pool of
+    ``workers`` processes or on a Dask cluster. Closing the iterator (or Ctrl-C while it runs) stops the
+    workers; unfinished tasks are dropped, never reported."""
+    if scheduler or dask_local:
+        return _dask(fn, tasks, scheduler, dask_local)
+    if workers > 1 and len(tasks) > 1:
+        return _process_pool(fn, tasks, workers)
+    return (fn(*task) for task in tasks)
+
+
+def _process_pool(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> Iterator[Any]:
+    # the workers ignore SIGINT: the parent alone decides, and terminates them with their half-done tasks
+    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=_WorkerContext(),
+                               initializer=interrupt.ignore_in_worker)
+    pending: set[Future] = set()
+    it = iter(tasks)
+    try:
+        for task in itertools.islice(it, 2 * workers):
+            pending.add(pool.submit(fn, *task))
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                yield fut.result()
+                nxt = next(it, None)
+                if nxt is not None:
+                    pending.add(pool.submit(fn, *nxt))
+    finally:
+        processes = list(getattr(pool, "_processes", {}).values()) if pending else []
+        for fut in pending:
+            fut.cancel()
+        pool.shutdown(wait=False, cancel_futures=True)
+        for proc in processes:  # stopped, not waited for: their tasks are abandoned
+            proc.terminate()
+        for proc in processes:
+            proc.join(5)
+
+
+def _dask(fn: Callable[..., Any], tasks: list[tuple], scheduler: str | None, local_workers: int | None
+          ) -> Iterator[Any]:
+    require_dask()
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise InputError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+    else:
+        cluster = LocalCluster(n_workers=int(local_workers or 1), threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=":0")
+        client = Client(cluster)
+    futures = []
+    try:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or int(local_workers or 1))
+        it = iter(tasks)
+        futures = [client.submit(fn, *t, pure=False) for t in itertools.islice(it, 2 * n_workers)]
+        queue = as_completed(futures)
+        for fut in queue:
+            yield fut.result()
+            nxt = next(it, None)
+            if nxt is not None:
+                futures.append(client.submit(fn, *nxt, pure=False))
+                queue.add(futures[-1])
+    finally:
+        if futures:
+            client.cancel(futures)
+        client.close()
+        if cluster is not None:
+            cluster.close()
