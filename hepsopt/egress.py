@@ -255,14 +255,19 @@ class EgressSolver:
             if run.stalled:
                 raise InfeasibleError(f"infeasible: {run.diagnosis}")
         timing["guess_s"] = time.perf_counter() - t_start
-        if self.transcription is None:
-            assert run is not None
+        if run is not None:
+            # scaled from this point's envelope run, every time: the scales are NLP parameters, so a kept
+            # NLP solves this point as a fresh one would, whatever it was built at
             self._scales = []
             for traj in run.trajectories:
                 mag = np.array([np.abs(traj.states[n]).max() for n in mission.STATES])
                 self._scales.append((float(traj.t[-1] - traj.t[0]), mag))
             self._objective_scale = run.final_time_s if problem.objective == "time" else max(
                 float(run.trajectories[-1].states["E_batt"][-1]), 1.0)
+            if self.transcription is not None:
+                self.transcription = self.transcription.with_scales(
+                    [mission.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+        if self.transcription is None:
             degree = int(problem.mesh["degree"])
             timing["build_s"] += self._build([Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]])
             assert self.transcription is not None

@@ -255,7 +255,13 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -
                         simulator_phase(phase, options))
 
 
+def phase_scales(duration_s: float, state_magnitude: np.ndarray) -> tuple[np.ndarray, float]:
+    """The (state scale, duration scale) of a phase from a guess: its states' largest magnitudes and its
+    duration, floored (0.1 m, 0.1 m/s, 10 J; 0.01 s)."""
+    return np.maximum(np.asarray(state_magnitude, float), np.array([0.1, 0.1, 10.0])), max(float(duration_s), 1e-2)
+
+
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:
-    """A copy of a phase with its duration and state scales set from a guess."""
-    return dataclasses.replace(phase, duration_scale=max(float(duration_s), 1e-2),
-                               state_scale=np.maximum(np.asarray(state_scale, float), np.array([0.1, 0.1, 10.0])))
+    """A copy of a phase with its duration and state scales set from a guess (:func:`phase_scales`)."""
+    x_scale, t_scale = phase_scales(duration_s, state_scale)
+    return dataclasses.replace(phase, duration_scale=t_scale, state_scale=x_scale)

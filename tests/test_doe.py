@@ -217,8 +217,8 @@ def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
 @pytest.mark.slow
 def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
     """Every sweep point starts like a single solve (the envelope law on the problem's initial mesh) and
-    the meshes depend only on the solutions, so the sweep's answers are single solves' (measured 4.7e-8
-    on the 20 points of the "done when" command), whatever the order of the points."""
+    the meshes depend only on the solutions, and a worker's kept NLPs take each point's own scales, so
+    the sweep's answers are single solves' to rounding, whatever the order of the points."""
     vary = ["slipway_angle_deg=8,10", "friction=0.2,0.6"]
     folder, rep, boundary = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "o", progress=False,
                                     boundary=False)
@@ -230,7 +230,7 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
         _, _, single, _ = solve_problem("min_time_egress", values={"slipway_angle_deg": angle, "friction": mu})
         status, t = rows[point_key({"slipway_angle_deg": angle, "friction": mu})]
         assert status == "optimal"
-        assert t == pytest.approx(single.final_time_s, rel=1e-6)
+        assert t == pytest.approx(single.final_time_s, rel=1e-12)  # the same NLP at the same scales
     with Store(folder / "doe.sqlite") as store:
         ver = [r["verification_error"] for r in store.rows() if r["status"] == "optimal"]
     assert ver and max(ver) < 1e-4

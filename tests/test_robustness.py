@@ -121,7 +121,7 @@ def _same_store(a: tuple[dict, dict], b: tuple[dict, dict]) -> None:
     for k in pa:
         assert pa[k][0] == pb[k][0], k
         if pa[k][1] is not None:
-            assert pb[k][1] == pytest.approx(pa[k][1], rel=1e-5), k
+            assert pb[k][1] == pytest.approx(pa[k][1], rel=1e-12), k
     for k in ba:
         assert ba[k][1] == bb[k][1], k
         if ba[k][0] is not None:
@@ -432,19 +432,15 @@ def test_the_api_is_the_cli_twin(tmp_path):
     cli = json.loads((tmp_path / "c" / "solution.json").read_text())
     _, _, api, _ = hepsopt.solve_problem("paper_transition")
     assert api.final_time_s == pytest.approx(cli["final_time_s"], rel=1e-12)
-    # a kept solver starts every solve like the CLI, from the envelope law, whatever it solved before:
-    # two histories give the same answer; against a fresh solver the answers differ by the scaling of
-    # the kept NLPs (taken from the solver's first point), within the collocation tolerance
+    # a kept solver starts every solve like the CLI, from the envelope law and at the scales a fresh
+    # solver would take (they are NLP parameters), whatever it solved before: the CLI's answer
     problem = load_problem("paper_transition")
-    answers = []
-    for history in ((8.0,), (8.0, 6.0)):
-        solver = hepsopt.EgressSolver(problem)
-        for angle in history:
-            other = problem.with_values({"slipway_angle_deg": angle})
-            solver.solve(other.vehicle(), other)
-        answers.append(solver.solve(problem.vehicle(), problem).final_time_s)
-    assert answers[1] == pytest.approx(answers[0], rel=1e-9)
-    assert answers[0] == pytest.approx(cli["final_time_s"], rel=1e-5)
+    solver = hepsopt.EgressSolver(problem)
+    for angle in (8.0, 6.0):
+        other = problem.with_values({"slipway_angle_deg": angle})
+        solver.solve(other.vehicle(), other)
+    again = solver.solve(problem.vehicle(), problem)
+    assert again.final_time_s == pytest.approx(cli["final_time_s"], rel=1e-12)
 
 
 def test_version():

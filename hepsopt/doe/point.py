@@ -121,7 +121,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
     try:
         problem = config.problem_at(point)
         vehicle = problem.vehicle(config.vehicle)
-        cfg = config.key
+        cfg = f"{config.key}:{config.timeout_s}"  # the time limit is built into the IPOPT instances
         solver = _STATE.solvers.get(cfg)
         if solver is None:
             solver = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
@@ -132,13 +132,9 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
         else:
             cache = _STATE.solved.setdefault(cfg, []) if config.warm_start else None
             start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
-            try:
-                res = solver.solve(vehicle, problem, warm=False, start=start)
-            except SolverError:
-                # the worker's NLPs are scaled from its first point; where IPOPT fails on them, solve this point
-                # as a single solve does, on NLPs scaled from its own envelope law
-                fresh = EgressSolver(problem, problem.options(config.model), time_limit_s=config.timeout_s)
-                res = fresh.solve(vehicle, problem)
+            # the kept NLPs take this point's own scales (NLP parameters): the point solves as a single
+            # solve does, whatever this worker solved before
+            res = solver.solve(vehicle, problem, warm=False, start=start)
             if cache is not None:
                 cache.append((z, res))
                 del cache[:-WARM_CACHE]

@@ -183,7 +183,10 @@ class Transcription:
     Build once (``build_s`` seconds), then :meth:`solve` at any parameter vector, cold or warm. The
     interval lengths are NLP parameters too, so the NLP depends only on the mesh's shape (intervals
     and degree per phase): :meth:`on` gives the same built NLP on other meshes of that shape, at no
-    cost, which is what lets mesh refinement across a sweep reuse a few built NLPs.
+    cost, which is what lets mesh refinement across a sweep reuse a few built NLPs. So are the
+    scales of the states, the durations and the objective (:meth:`with_scales`): a built NLP solved
+    at the scales a fresh one would take is that fresh NLP, so its answers do not depend on which
+    point it was first built at.
     """
 
     def __init__(self, ocp: MultiphaseOCP, meshes: list[Mesh], ipopt_options: dict[str, Any] | None = None):
@@ -194,6 +197,7 @@ class Transcription:
         self.ipopt_options = {**DEFAULT_IPOPT, **(ipopt_options or {})}
         p = ca.SX.sym("p", ocp.n_params)
         fraction_syms: list[ca.SX] = []
+        scale_syms: list[ca.SX] = []
         w_parts: list[ca.SX] = []
         lbw: list[np.ndarray] = []
         ubw: list[np.ndarray] = []
@@ -215,7 +219,9 @@ class Transcription:
         for ph, mesh in zip(ocp.phases, meshes, strict=True):
             k = mesh.degree
             n_nodes = mesh.intervals * k + 1
-            xsc = np.asarray(ph.state_scale, dtype=float)
+            xsc = ca.SX.sym(f"xscale_{ph.name}", ph.nx)  # NLP parameters: see with_scales
+            tsc = ca.SX.sym(f"tscale_{ph.name}")
+            scale_syms += [xsc, tsc]
             usc = np.asarray(ph.control_scale, dtype=float)
             xv = ca.SX.sym(f"X_{ph.name}", ph.nx, n_nodes)
             uv = ca.SX.sym(f"U_{ph.name}", ph.nu, n_nodes - 1)
@@ -228,15 +234,16 @@ class Transcription:
             self._slices.append(sl)
             fractions = ca.SX.sym(f"h_{ph.name}", mesh.intervals)
             fraction_syms.append(fractions)
-            lbw += [np.tile(np.asarray(ph.state_lb, float) / xsc, n_nodes),
-                    np.tile(np.asarray(ph.control_lb, float) / usc, n_nodes - 1),
-                    np.array([ph.duration_bounds[0] / ph.duration_scale])]
-            ubw += [np.tile(np.asarray(ph.state_ub, float) / xsc, n_nodes),
-                    np.tile(np.asarray(ph.control_ub, float) / usc, n_nodes - 1),
-                    np.array([ph.duration_bounds[1] / ph.duration_scale])]
-            x = xv * ca.repmat(ca.DM(xsc), 1, n_nodes)
+            # the bounds in SI: divided by the scales at each solve (_bounds)
+            lbw += [np.tile(np.asarray(ph.state_lb, float), n_nodes), np.tile(np.asarray(ph.control_lb, float),
+                                                                             n_nodes - 1),
+                    np.array([ph.duration_bounds[0]])]
+            ubw += [np.tile(np.asarray(ph.state_ub, float), n_nodes), np.tile(np.asarray(ph.control_ub, float),
+                                                                             n_nodes - 1),
+                    np.array([ph.duration_bounds[1]])]
+            x = xv * ca.repmat(xsc, 1, n_nodes)
             u = uv * ca.repmat(ca.DM(usc), 1, n_nodes - 1)
-            duration = tv * ph.duration_scale
+            duration = tv * tsc
             xs.append(x)
             us.append(u)
             ts.append(duration)
@@ -290,7 +297,7 @@ class Transcription:
             if names:
                 ia = [a.state_names.index(n) for n in names]
                 ib = [b.state_names.index(n) for n in names]
-                scale = np.asarray(a.state_scale, float)[ia]
+                scale = scale_syms[2 * kk][ia]
                 gap = (xs[kk + 1][ib, 0] - xs[kk][ia, -1]) / scale
                 add_g(f"link.{a.name}.{b.name}", gap, 0.0, 0.0)
         x0 = ca.vertcat(*[x[:, 0] for x in xs])
@@ -298,7 +305,9 @@ class Transcription:
         durations = ca.vertcat(*ts)
         if ocp.boundary is not None:
             add_g("boundary", ocp.boundary(x0, xf, durations, p), ocp.boundary_lb, ocp.boundary_ub)
-        objective = ocp.objective(x0, xf, durations, p) / ocp.objective_scale
+        osc = ca.SX.sym("objective_scale")
+        scale_syms.append(osc)
+        objective = ocp.objective(x0, xf, durations, p) / osc
         if ocp.control_regularization > 0.0:
             # r * sum over phases of the quadrature of (u/u_scale)^2 dt / T: picks one of equal optima
             for ph, mesh, u, fractions in zip(ocp.phases, meshes, us, fraction_syms, strict=True):
@@ -307,14 +316,16 @@ class Transcription:
                 objective += ocp.control_regularization * ca.sum2(
                     ca.sum1((u / ca.repmat(ca.DM(usc), 1, u.shape[1])) ** 2) * weights.T)
         self.w = ca.vertcat(*w_parts)
-        self.lbw, self.ubw = np.concatenate(lbw), np.concatenate(ubw)
+        self._lbw_si, self._ubw_si = np.concatenate(lbw), np.concatenate(ubw)
+        self.scales = tuple((np.asarray(ph.state_scale, float).copy(), float(ph.duration_scale)) for ph in ocp.phases)
+        self.objective_scale = float(ocp.objective_scale)
         # common subexpressions (the parameter-only terms every collocation point repeats) computed once
         g_all = ca.cse(ca.vertcat(*g_parts, objective))
         objective = g_all[-1]
         g_parts = [g_all[:-1]]
         self.g = ca.vertcat(*g_parts)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
-        p_all = ca.vertcat(p, *fraction_syms)
+        p_all = ca.vertcat(p, *fraction_syms, *scale_syms)
         self._nlp = {"x": self.w, "p": p_all, "f": objective, "g": self.g}
         self._solvers: dict[str, ca.Function] = {}
         self._solver("cold")
@@ -334,9 +345,40 @@ class Transcription:
         view.meshes = [Mesh(np.asarray(m.fractions, float).copy(), m.degree) for m in meshes]
         return view
 
+    def with_scales(self, scales: list[tuple[np.ndarray, float]] | tuple, objective_scale: float) -> Transcription:
+        """This NLP (the same built solvers) at other scales: per phase (state scale, duration scale),
+        and the objective's. The scales are NLP parameters: only IPOPT's path depends on them."""
+        if len(scales) != len(self.ocp.phases):
+            raise ValueError("one (state scale, duration scale) per phase")
+        view = copy.copy(self)
+        view.scales = tuple((np.asarray(x, float).copy(), float(t)) for x, t in scales)
+        view.objective_scale = float(objective_scale)
+        return view
+
+    def _w_scale(self) -> np.ndarray:
+        """The scale of every NLP variable (SI = scaled x scale)."""
+        parts = []
+        for ph, mesh, (xsc, tsc) in zip(self.ocp.phases, self.meshes, self.scales, strict=True):
+            n_nodes = mesh.intervals * mesh.degree + 1
+            parts += [np.tile(xsc, n_nodes), np.tile(np.asarray(ph.control_scale, float), n_nodes - 1), [tsc]]
+        return np.concatenate(parts)
+
+    @property
+    def lbw(self) -> np.ndarray:
+        """Lower bounds of the scaled NLP variables."""
+        return self._lbw_si / self._w_scale()
+
+    @property
+    def ubw(self) -> np.ndarray:
+        """Upper bounds of the scaled NLP variables."""
+        return self._ubw_si / self._w_scale()
+
     def nlp_parameters(self, params: np.ndarray) -> np.ndarray:
-        """The NLP's parameter vector: the OCP's parameters, then every phase's interval fractions."""
-        return np.concatenate([np.asarray(params, float).ravel(), *[m.fractions for m in self.meshes]])
+        """The NLP's parameter vector: the OCP's parameters, every phase's interval fractions, then the
+        scales (per phase the states' and the duration's, then the objective's)."""
+        scales = [np.concatenate([xsc, [tsc]]) for xsc, tsc in self.scales]
+        return np.concatenate([np.asarray(params, float).ravel(), *[m.fractions for m in self.meshes], *scales,
+                               [self.objective_scale]])
 
     def _solver(self, mode: str) -> ca.Function:
         """The IPOPT instance for a start ``mode``: cold, primal (a good guess) or warm (with multipliers)."""
@@ -361,23 +403,23 @@ class Transcription:
     def pack(self, guess: Guess) -> np.ndarray:
         """The scaled NLP vector of a guess (states/controls/durations in SI)."""
         w = np.zeros(self.n_variables)
-        for ph, sl, x, u, t in zip(self.ocp.phases, self._slices, guess.states, guess.controls,
-                                   guess.durations, strict=True):
-            w[sl["X"]] = (np.asarray(x, float) / np.asarray(ph.state_scale, float)[:, None]).ravel(order="F")
+        for ph, sl, x, u, t, (xsc, tsc) in zip(self.ocp.phases, self._slices, guess.states, guess.controls,
+                                               guess.durations, self.scales, strict=True):
+            w[sl["X"]] = (np.asarray(x, float) / xsc[:, None]).ravel(order="F")
             w[sl["U"]] = (np.asarray(u, float) / np.asarray(ph.control_scale, float)[:, None]).ravel(order="F")
-            w[sl["T"]] = float(t) / ph.duration_scale
+            w[sl["T"]] = float(t) / tsc
         return np.clip(w, self.lbw, self.ubw)
 
     def unpack(self, w: np.ndarray) -> Solution:
         """The :class:`Solution` (SI units) of a scaled NLP vector."""
         phases = []
         t_start = 0.0
-        for ph, mesh, sl in zip(self.ocp.phases, self.meshes, self._slices, strict=True):
+        for ph, mesh, sl, (xsc, tsc) in zip(self.ocp.phases, self.meshes, self._slices, self.scales, strict=True):
             n_nodes = mesh.intervals * mesh.degree + 1
-            x = np.asarray(w[sl["X"]]).reshape((ph.nx, n_nodes), order="F") * np.asarray(ph.state_scale)[:, None]
+            x = np.asarray(w[sl["X"]]).reshape((ph.nx, n_nodes), order="F") * xsc[:, None]
             u = np.asarray(w[sl["U"]]).reshape((ph.nu, n_nodes - 1), order="F") * np.asarray(
                 ph.control_scale)[:, None]
-            duration = float(w[sl["T"]][0]) * ph.duration_scale
+            duration = float(w[sl["T"]][0]) * tsc
             phases.append(PhaseSolution(ph.name, ph.state_names, ph.control_names, mesh.fractions.copy(),
                                         mesh.degree, t_start, duration, x, u))
             t_start += duration
@@ -422,7 +464,7 @@ class Transcription:
         w = np.asarray(res["x"]).ravel()
         return NLPResult(status=str(stats.get("return_status", "unknown")), success=bool(stats.get("success")),
                          iterations=int(stats.get("iter_count", -1)),
-                         objective=float(res["f"]) * self.ocp.objective_scale, w=w,
+                         objective=float(res["f"]) * self.objective_scale, w=w,
                          lam_x=np.asarray(res["lam_x"]).ravel(), lam_g=np.asarray(res["lam_g"]).ravel(),
                          solve_s=elapsed, solution=self.unpack(w))
 

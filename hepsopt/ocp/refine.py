@@ -232,7 +232,8 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         result = current.solve(params, guess)  # type: ignore[arg-type]
     errs: list[np.ndarray] = []
     for index in range(max_passes + 1):
-        errs = [interval_errors(ocp, k, ph, params) for k, ph in enumerate(result.solution.phases)]
+        errs = [interval_errors(ocp, k, ph, params, current.scales[k][0])
+                for k, ph in enumerate(result.solution.phases)]
         worst = [float(e.max()) for e in errs]
         corners = (corner_intervals(current, result, params, corner_resolution) if corner_resolution > 0
                    and result.success else [np.zeros(m.intervals, dtype=bool) for m in current.meshes])
@@ -246,12 +247,16 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         if all(n.intervals == m.intervals for n, m in zip(new_meshes, current.meshes, strict=True)):
             break
         previous: Solution = result.solution
-        current, build_s = cache.get(new_meshes)
+        scaled, build_s = cache.get(new_meshes)
+        current = scaled.with_scales(current.scales, current.objective_scale)  # the point's scales, not the cache's
         result = current.solve(params, previous)
     return current, result, passes, errs
 
 
-def interval_errors(ocp: MultiphaseOCP, k: int, sol: PhaseSolution, params: np.ndarray) -> np.ndarray:
-    """:func:`phase_errors` of phase ``k`` of ``ocp`` at the parameters ``params``."""
+def interval_errors(ocp: MultiphaseOCP, k: int, sol: PhaseSolution, params: np.ndarray,
+                    state_scale: np.ndarray | None = None) -> np.ndarray:
+    """:func:`phase_errors` of phase ``k`` of ``ocp`` at the parameters ``params``; the error is relative
+    to the state's size, floored at 1e-3 ``state_scale`` (default: the phase's)."""
     ph = ocp.phases[k]
-    return phase_errors(lambda x, u: ph.dynamics(x, u, params), sol, np.asarray(ph.state_scale, float) * 1e-3)
+    scale = np.asarray(ph.state_scale if state_scale is None else state_scale, float)
+    return phase_errors(lambda x, u: ph.dynamics(x, u, params), sol, scale * 1e-3)
