@@ -40,7 +40,8 @@ def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] |
     (the row says why it has no value); Ctrl-C raises :class:`KeyboardInterrupt`.
 
     ``ok``/``bad``: frictions already solved / proven infeasible there; the bracket is the least solved one
-    and the greatest infeasible one below it; without them it is the swept range ``sweep_range``, widened to
+    and the greatest infeasible one below it (a solver failure inside it is stepped around: the point a
+    tenth of the bracket up or down decides instead); without them it is the swept range ``sweep_range``, widened to
     the friction's allowed range (0.05 to 1.5) where the answer lies outside. ``tol``: the bracket's final width.
     """
     row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
@@ -89,13 +90,26 @@ def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, 
             hi = mu
         if lo is None:
             return {**row, "friction_min": hi, "status": f"feasible down to the lowest allowed friction {spec.low:g}"}
+    skipped: list[float] = []
     while hi - lo > tol:
-        mid = 0.5 * (lo + hi)
-        if feasible(mid):
+        # IPOPT can fail at a friction on the knife-edge of feasibility (Error_In_Step_Computation at
+        # 10 deg, mu = 0.2692708 on min_time_egress, where 0.2692708 +- 1e-13 solves): decide by a
+        # neighbouring friction inside the bracket instead, and say so
+        for shift in (0.5, 0.6, 0.4):
+            mid = lo + shift * (hi - lo)
+            try:
+                verdict = feasible(mid)
+                break
+            except SolverError:
+                skipped.append(mid)
+        else:
+            raise SolverError(f"the solver failed at mu = {', '.join(f'{m:.6g}' for m in skipped[-3:])}")
+        if verdict:
             hi = mid
         else:
             lo = mid
-    return {**row, "friction_min": hi, "status": f"bisection to {tol:g}"}
+    note = f"; solver failure skipped at mu = {', '.join(f'{m:.6g}' for m in skipped)}" if skipped else ""
+    return {**row, "friction_min": hi, "status": f"bisection to {tol:g}{note}"}
 
 
 def boundary_plan(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[tuple[float, tuple[str, float] | None]]:
