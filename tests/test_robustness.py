@@ -462,3 +462,27 @@ def test_the_motor_envelope_covers_the_water_operating_points():
     w = rpm * 2 * np.pi / 60
     expected = np.minimum(vehicle.max_torque_nm, vehicle.peak_power_kw * 1e3 / w)
     assert torque == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_bisection_steps_around_a_solver_failure(monkeypatch):
+    """A solve that fails (not infeasible, not solved) inside the bracket is replaced by its neighbour a
+    tenth of the bracket away; the least friction is still found to the tolerance, and the row says so."""
+    from hepsopt.doe import boundary
+    from hepsopt.errors import SolverError
+
+    calls = []
+
+    def oracle(config, point):  # feasible from mu = 0.3 on; the solver fails at the first midpoint
+        mu = point["friction"]
+        calls.append(mu)
+        if math.isclose(mu, 0.5 * (0.1 + 0.9)):
+            raise SolverError("IPOPT did not converge: Error_In_Step_Computation")
+        return mu >= 0.3
+
+    monkeypatch.setattr(boundary, "feasible_at", oracle)
+    row = boundary.least_friction(None, 10.0, None, [0.9], [0.1], (0.1, 0.9), tol=0.005)
+    assert row["friction_min"] == pytest.approx(0.3, abs=0.005) and row["friction_min"] >= 0.3
+    assert "solver failure skipped at mu = 0.5" in row["status"] and calls[1] == pytest.approx(0.58)
+    monkeypatch.setattr(boundary, "feasible_at", lambda c, p: (_ for _ in ()).throw(SolverError("always")))
+    row = boundary.least_friction(None, 10.0, None, [0.9], [0.1], (0.1, 0.9))
+    assert row["friction_min"] is None and row["status"].startswith("not found: the solver failed")
