@@ -173,7 +173,7 @@ def test_retry_failed_runs_the_failed_points_again(tmp_path):
 
 def test_the_timeout_counts_the_solver_not_the_nlp_build(tmp_path):
     """A worker's first point builds its NLPs; the limit applies to the solver's time alone."""
-    from hepsopt import doe
+    from hepsopt.doe import point as doe
 
     path = str(find_problem("paper_transition"))
     point = {"slipway_angle_deg": 10.0}

@@ -31,7 +31,6 @@ from .designs import (
 )
 from .executors import execute, require_dask
 from .point import (
-    _STATE,
     METRICS,
     MODES,
     RETRYABLE,
@@ -48,7 +47,7 @@ from .store import Store, boundary_key
 from .sweep import SweepReport, SweepSpec, Task, run_sweep
 
 __all__ = ["BOUNDARY_ANGLES", "BOUNDARY_GROUPS", "DESIGNS", "METRICS", "MODES", "PAYLOAD", "RETRYABLE", "SUCCESS",
-           "WARM_CACHE", "_STATE", "Factor", "PointResult", "Progress", "Store", "SweepConfig", "SweepReport",
+           "WARM_CACHE", "Factor", "PointResult", "Progress", "Store", "SweepConfig", "SweepReport",
            "SweepSpec", "Task", "boundary_key", "boundary_plan", "compute_boundary", "execute", "feasible_at",
            "grid_design", "least_friction", "normalised", "order_points", "parse_vary", "point_key",
            "replay_metrics", "require_dask", "run_point", "run_sweep", "sample_design", "solve_metrics"]
