@@ -1,7 +1,10 @@
 """Solve benchmarks: NLP build time, cold solve time and iterations on the refined mesh, and the warm
 re-solve at a nearby slipway angle (+0.2 deg) as a ratio of a cold build and solve. Medians of --runs.
+Then the wall time of the CLI ``solve`` of each problem in a fresh process (median of --cli-runs) and
+where it goes: import, guess (the envelope law), NLP builds, IPOPT, refinement bookkeeping,
+verification, and the rest (problem loading, solution.json, figures).
 
-    python benchmarks/bench_solve.py [--runs 5] [problem ...]
+    python benchmarks/bench_solve.py [--runs 5] [--cli-runs 3] [problem ...]
 
 Targets (issue 3): paper_transition solved in < 0.1 s and min_time_egress in < 0.5 s once built; a warm
 re-solve at a nearby parameter >= 3x faster than a cold build and solve.
@@ -10,8 +13,13 @@ re-solve at a nearby parameter >= 3x faster than a cold build and solve.
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 from hepsopt.egress import EgressSolver, parameter_vector
 from hepsopt.ocp.multiphase import Transcription
@@ -48,10 +56,33 @@ def bench(name: str, runs: int) -> dict[str, float]:
     return out
 
 
+def cli_wall(name: str, runs: int) -> dict[str, float]:
+    """Medians over ``runs`` fresh processes of ``python -m hepsopt solve NAME``: wall time and its parts."""
+    rows = []
+    for _ in range(runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            code = ("import json, sys, time; t0 = time.perf_counter(); from hepsopt.cli import main; "
+                    "t1 = time.perf_counter(); rc = main(['solve', sys.argv[1], '--out', sys.argv[2]]); "
+                    "t2 = time.perf_counter(); print(json.dumps({'import_s': t1 - t0, 'main_s': t2 - t1, 'rc': rc}))")
+            t0 = time.perf_counter()
+            r = subprocess.run([sys.executable, "-c", code, name, tmp], capture_output=True, text=True)
+            wall = time.perf_counter() - t0
+            if r.returncode != 0:
+                raise SystemExit(f"solve {name} failed: {r.stderr.strip().splitlines()[-1]}")
+            inner = json.loads(r.stdout.strip().splitlines()[-1])
+            timing = json.loads((Path(tmp) / "solution.json").read_text())["timing"]
+        rows.append({"wall_s": wall, "start_s": wall - inner["import_s"] - inner["main_s"],
+                     "import_s": inner["import_s"], "guess_s": timing["guess_s"], "build_s": timing["build_s"],
+                     "ipopt_s": timing["solve_s"], "refine_s": timing["refine_s"], "verify_s": timing["verify_s"],
+                     "rest_s": inner["main_s"] - timing["total_s"]})
+    return {k: statistics.median(r[k] for r in rows) for k in rows[0]}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("problems", nargs="*", default=["paper_transition", "min_time_egress", "min_energy_egress"])
     parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--cli-runs", type=int, default=3)
     args = parser.parse_args()
     print(f"{'problem':<20} {'intervals':>9} {'build s':>8} {'solve s':>8} {'iter':>5} {'warm s':>8} "
           f"{'w.iter':>6} {'(build+solve)/warm':>19}")
@@ -59,6 +90,13 @@ def main() -> None:
         r = bench(name, args.runs)
         print(f"{name:<20} {r['intervals']:>9d} {r['build_s']:>8.3f} {r['solve_s']:>8.3f} {r['iterations']:>5.0f} "
               f"{r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} {r['warm_speedup']:>18.1f}x")
+    print(f"\nCLI `solve` in a fresh process (median of {args.cli_runs}), seconds; target (issue 12): min_time_egress "
+          "< 1.5 s")
+    cols = ("wall_s", "start_s", "import_s", "guess_s", "build_s", "ipopt_s", "refine_s", "verify_s", "rest_s")
+    print(f"{'problem':<20} " + " ".join(f"{c[:-2]:>8}" for c in cols))
+    for name in args.problems:
+        c = cli_wall(name, args.cli_runs)
+        print(f"{name:<20} " + " ".join(f"{c[k]:>8.2f}" for k in cols))
 
 
 if __name__ == "__main__":

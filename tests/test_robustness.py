@@ -171,22 +171,27 @@ def test_retry_failed_runs_the_failed_points_again(tmp_path):
     assert rep.counts == {"optimal": 2}
 
 
-def test_the_timeout_counts_the_solver_not_the_nlp_build(tmp_path):
-    """A worker's first point builds its NLPs; the limit applies to the solver's time alone."""
+def test_the_timeout_counts_the_solver_not_the_nlp_build(tmp_path, monkeypatch):
+    """A worker's first point builds its NLPs; the limit applies to the solver's time alone. The build is
+    made 2 s slower, the limit set to 1.5 s: the point is solved, not timed out."""
     from hepsopt.doe import point as doe
+    from hepsopt.egress import EgressSolver
 
+    build = EgressSolver._build
+
+    def slow_build(self, meshes):
+        time.sleep(2.0)
+        return build(self, meshes) + 2.0
+
+    monkeypatch.setattr(EgressSolver, "_build", slow_build)
     path = str(find_problem("paper_transition"))
     point = {"slipway_angle_deg": 10.0}
     doe._STATE.solvers.clear()
-    first = run_point(SweepConfig(path), point, [0.0])
-    build, solve = first.metrics["build_s"], first.metrics["solve_s"]
-    if build < 4 * solve:
-        pytest.skip(f"the build ({build:.2f} s) is not much longer than the solve ({solve:.2f} s) here")
+    res = run_point(SweepConfig(path, timeout_s=1.5), point, [0.0])
     doe._STATE.solvers.clear()
-    limit = 0.5 * build  # far above the solve, below build + solve
-    res = run_point(SweepConfig(path, timeout_s=limit), point, [0.0])
-    assert res.status == "optimal" and res.metrics["total_s"] > limit
-    assert res.metrics["final_time_s"] == pytest.approx(first.metrics["final_time_s"], rel=1e-9)
+    assert res.metrics["build_s"] > 2.0 and res.metrics["total_s"] > 2.0
+    assert res.status == "optimal", res.message
+    assert res.metrics["solve_s"] < 1.5
 
 
 # --- outputs -----------------------------------------------------------------------------------------------

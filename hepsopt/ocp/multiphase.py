@@ -167,6 +167,33 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
               "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6}
 
 
+def _interval_kernel(ph: Phase, scheme: Any, m_x: ca.DM, m_u: ca.DM, rows_u: list[int], n_params: int
+                     ) -> ca.Function:
+    """The rows of one interval of a phase, as one SX function of (x at its K + 1 state nodes, u at its
+    K collocation points, its length h, the parameters p, the state scale): the scaled collocation
+    defects (nx K), the path rows at the collocation points (K each) and the control-dependent path
+    rows ``rows_u`` at the points between (``m_x``/``m_u``: the interpolation to them)."""
+    k = scheme.tau.size - 1
+    xi = ca.SX.sym("x", ph.nx, k + 1)
+    ui = ca.SX.sym("u", ph.nu, k)
+    h = ca.SX.sym("h")
+    p = ca.SX.sym("p", n_params)
+    xsc = ca.SX.sym("xscale", ph.nx)
+    defects, path, between = [], [], []
+    for j in range(1, k + 1):
+        slope = ca.mtimes(xi, ca.DM(scheme.derivative[:, j]))
+        defects.append((slope - h * ph.dynamics(xi[:, j], ui[:, j - 1], p)) / xsc)
+        if ph.path is not None and ph.path.size1_out(0) > 0:
+            path.append(ph.path(xi[:, j], ui[:, j - 1], p))
+    if rows_u:
+        xb, ub = ca.mtimes(xi, m_x), ca.mtimes(ui, m_u)
+        between = [ph.path(xb[:, m], ub[:, m], p)[rows_u] for m in range(xb.shape[1])]
+    out = ca.cse(ca.vertcat(*defects, *path, *between))
+    n_d, n_p = ph.nx * k, sum(e.numel() for e in path)
+    return ca.Function(f"interval_{ph.name}", [xi, ui, h, p, xsc],
+                       [out[:n_d], out[n_d:n_d + n_p], out[n_d + n_p:]])
+
+
 def _control_dependent_rows(phase: Phase) -> list[int]:
     """The rows of a phase's path constraints that depend on its controls."""
     if phase.path is None:
@@ -195,13 +222,13 @@ class Transcription:
         t0 = time.perf_counter()
         self.ocp, self.meshes = ocp, meshes
         self.ipopt_options = {**DEFAULT_IPOPT, **(ipopt_options or {})}
-        p = ca.SX.sym("p", ocp.n_params)
-        fraction_syms: list[ca.SX] = []
-        scale_syms: list[ca.SX] = []
-        w_parts: list[ca.SX] = []
+        p = ca.MX.sym("p", ocp.n_params)
+        fraction_syms: list[ca.MX] = []
+        scale_syms: list[ca.MX] = []
+        w_parts: list[ca.MX] = []
         lbw: list[np.ndarray] = []
         ubw: list[np.ndarray] = []
-        g_parts: list[ca.SX] = []
+        g_parts: list[ca.MX] = []
         lbg: list[np.ndarray] = []
         ubg: list[np.ndarray] = []
         self._slices: list[dict[str, slice]] = []
@@ -209,7 +236,7 @@ class Transcription:
         offset = 0
         xs, us, ts = [], [], []
 
-        def add_g(name: str, expr: ca.SX, lo: np.ndarray, hi: np.ndarray) -> None:
+        def add_g(name: str, expr: ca.MX, lo: np.ndarray, hi: np.ndarray) -> None:
             start = sum(part.numel() for part in g_parts)
             g_parts.append(expr)
             lbg.append(np.broadcast_to(lo, (expr.numel(),)).astype(float))
@@ -219,20 +246,20 @@ class Transcription:
         for ph, mesh in zip(ocp.phases, meshes, strict=True):
             k = mesh.degree
             n_nodes = mesh.intervals * k + 1
-            xsc = ca.SX.sym(f"xscale_{ph.name}", ph.nx)  # NLP parameters: see with_scales
-            tsc = ca.SX.sym(f"tscale_{ph.name}")
+            xsc = ca.MX.sym(f"xscale_{ph.name}", ph.nx)  # NLP parameters: see with_scales
+            tsc = ca.MX.sym(f"tscale_{ph.name}")
             scale_syms += [xsc, tsc]
             usc = np.asarray(ph.control_scale, dtype=float)
-            xv = ca.SX.sym(f"X_{ph.name}", ph.nx, n_nodes)
-            uv = ca.SX.sym(f"U_{ph.name}", ph.nu, n_nodes - 1)
-            tv = ca.SX.sym(f"T_{ph.name}")
+            xv = ca.MX.sym(f"X_{ph.name}", ph.nx, n_nodes)
+            uv = ca.MX.sym(f"U_{ph.name}", ph.nu, n_nodes - 1)
+            tv = ca.MX.sym(f"T_{ph.name}")
             sl = {}
             for key, sym in (("X", xv), ("U", uv), ("T", tv)):
                 sl[key] = slice(offset, offset + sym.numel())
                 offset += sym.numel()
                 w_parts.append(ca.vec(sym))
             self._slices.append(sl)
-            fractions = ca.SX.sym(f"h_{ph.name}", mesh.intervals)
+            fractions = ca.MX.sym(f"h_{ph.name}", mesh.intervals)
             fraction_syms.append(fractions)
             # the bounds in SI: divided by the scales at each solve (_bounds)
             lbw += [np.tile(np.asarray(ph.state_lb, float), n_nodes), np.tile(np.asarray(ph.control_lb, float),
@@ -247,49 +274,45 @@ class Transcription:
             xs.append(x)
             us.append(u)
             ts.append(duration)
-            # collocation defects, interval by interval
+            # every row of an interval from one kernel (an SX function with its own common subexpressions),
+            # mapped over the intervals: the NLP is expanded to SX from these, so it is built in a fraction
+            # of the time a global cse over the flat graph took, and evaluates as fast
             scheme = radau_scheme(k)
-            f_all = ph.dynamics.map(n_nodes - 1)(x[:, 1:], u, ca.repmat(p, 1, n_nodes - 1))
-            defects = []
-            for i in range(mesh.intervals):
-                c0 = i * k
-                h = fractions[i] * duration
-                xi = x[:, c0:c0 + k + 1]
-                for j in range(1, k + 1):
-                    slope = ca.mtimes(xi, ca.DM(scheme.derivative[:, j]))
-                    defects.append((slope - h * f_all[:, c0 + j - 1]) / xsc)
-            add_g(f"{ph.name}.collocation", ca.vertcat(*defects), 0.0, 0.0)
+            n = mesh.intervals
+            # the points between: the interval's start and the midpoints of its collocation points
+            t_c = scheme.tau[1:]
+            between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
+            m_u = ca.DM(interpolation_matrix(t_c, between).T)
+            m_x = ca.DM(interpolation_matrix(scheme.tau, between).T)
+            has_path = ph.path is not None and ph.path.size1_out(0) > 0
+            # only the rows that depend on the controls between the points: the state polynomial is smooth
+            # between the nodes (to the collocation error), so a state-only row (an axle load, the wheel
+            # speed) holds there too
+            rows_u = _control_dependent_rows(ph) if has_path and k >= 2 else []
+            kernel = _interval_kernel(ph, scheme, m_x, m_u, rows_u, ocp.n_params)
+            blocks = ca.horzcat(*[x[:, i * k:i * k + k + 1] for i in range(n)])
+            defects, g_path, g_between = kernel.map(n)(blocks, u, (fractions * duration).T, ca.repmat(p, 1, n),
+                                                       ca.repmat(xsc, 1, n))
+            add_g(f"{ph.name}.collocation", ca.vec(defects), 0.0, 0.0)
             # the control polynomial between the collocation points (and extrapolated to the interval's
             # start) within the control bounds too: otherwise the optimiser exploits its overshoot
             lo_u, hi_u = np.asarray(ph.control_lb, float), np.asarray(ph.control_ub, float)
             bounded = [i for i in range(ph.nu)
                        if (np.isfinite(lo_u[i]) or np.isfinite(hi_u[i])) and lo_u[i] < hi_u[i]]
-            # the points between: the interval's start and the midpoints of its collocation points
-            t_c = scheme.tau[1:]
-            between = np.concatenate([[0.0], 0.5 * (t_c[:-1] + t_c[1:])])
-            m_u = ca.DM(interpolation_matrix(t_c, between).T)
             if k >= 2 and bounded:
-                rows = [ca.vec(ca.mtimes(uv[bounded, i * k:i * k + k], m_u)) for i in range(mesh.intervals)]
-                reps = between.size * mesh.intervals
+                rows = [ca.vec(ca.mtimes(uv[bounded, i * k:i * k + k], m_u)) for i in range(n)]
+                reps = between.size * n
                 add_g(f"{ph.name}.control_between", ca.vertcat(*rows), np.tile(lo_u[bounded] / usc[bounded], reps),
                       np.tile(hi_u[bounded] / usc[bounded], reps))
-            if ph.path is not None and ph.path.size1_out(0) > 0:
-                g_all = ph.path.map(n_nodes - 1)(x[:, 1:], u, ca.repmat(p, 1, n_nodes - 1))
-                add_g(f"{ph.name}.path", ca.vec(g_all), np.tile(ph.path_lb, n_nodes - 1),
+            if has_path:
+                add_g(f"{ph.name}.path", ca.vec(g_path), np.tile(ph.path_lb, n_nodes - 1),
                       np.tile(ph.path_ub, n_nodes - 1))
-                rows_u = _control_dependent_rows(ph)
-                if k >= 2 and rows_u:
+                if rows_u:
                     # and between the collocation points, on the state and control polynomials: else the
                     # optimiser hides a jump of the control inside an interval, where the polynomial's
-                    # excursion breaks the torque and power limits unseen. Only the rows that depend on
-                    # the controls: the state polynomial is smooth between the nodes (to the collocation
-                    # error), so a state-only row (an axle load, the wheel speed) holds there too
-                    m_x = ca.DM(interpolation_matrix(scheme.tau, between).T)
-                    xb = ca.horzcat(*[ca.mtimes(x[:, i * k:i * k + k + 1], m_x) for i in range(mesh.intervals)])
-                    ub_ = ca.horzcat(*[ca.mtimes(u[:, i * k:i * k + k], m_u) for i in range(mesh.intervals)])
-                    reps = between.size * mesh.intervals
-                    g_b = ph.path.map(reps)(xb, ub_, ca.repmat(p, 1, reps))[rows_u, :]
-                    add_g(f"{ph.name}.path_between", ca.vec(g_b), np.tile(np.asarray(ph.path_lb)[rows_u], reps),
+                    # excursion breaks the torque and power limits unseen
+                    reps = between.size * n
+                    add_g(f"{ph.name}.path_between", ca.vec(g_between), np.tile(np.asarray(ph.path_lb)[rows_u], reps),
                           np.tile(np.asarray(ph.path_ub)[rows_u], reps))
         for kk in range(len(ocp.phases) - 1):
             a, b = ocp.phases[kk], ocp.phases[kk + 1]
@@ -305,7 +328,7 @@ class Transcription:
         durations = ca.vertcat(*ts)
         if ocp.boundary is not None:
             add_g("boundary", ocp.boundary(x0, xf, durations, p), ocp.boundary_lb, ocp.boundary_ub)
-        osc = ca.SX.sym("objective_scale")
+        osc = ca.MX.sym("objective_scale")
         scale_syms.append(osc)
         objective = ocp.objective(x0, xf, durations, p) / osc
         if ocp.control_regularization > 0.0:
@@ -319,17 +342,13 @@ class Transcription:
         self._lbw_si, self._ubw_si = np.concatenate(lbw), np.concatenate(ubw)
         self.scales = tuple((np.asarray(ph.state_scale, float).copy(), float(ph.duration_scale)) for ph in ocp.phases)
         self.objective_scale = float(ocp.objective_scale)
-        # common subexpressions (the parameter-only terms every collocation point repeats) computed once
-        g_all = ca.cse(ca.vertcat(*g_parts, objective))
-        objective = g_all[-1]
-        g_parts = [g_all[:-1]]
         self.g = ca.vertcat(*g_parts)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         p_all = ca.vertcat(p, *fraction_syms, *scale_syms)
         self._nlp = {"x": self.w, "p": p_all, "f": objective, "g": self.g}
         self._solvers: dict[str, ca.Function] = {}
         self._solver("cold")
-        self.constraint_function = ca.Function("g", [self.w, p_all], [self.g])
+        self.constraint_function = ca.Function("g", [self.w, p_all], [self.g]).expand()
         self.build_s = time.perf_counter() - t0
 
     @staticmethod
@@ -385,7 +404,7 @@ class Transcription:
         if mode not in self._solvers:
             ipopt = dict(self.ipopt_options)
             ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
-            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False}
+            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
             self._solvers[mode] = ca.nlpsol("ocp", "ipopt", self._nlp, opts)
         return self._solvers[mode]
 
