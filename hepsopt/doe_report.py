@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .doe import BOUNDARY_GROUPS, METRICS, SUCCESS, Store
+from .doe import METRICS, SUCCESS, Store, group_bins
 from .errors import InputError
 from .outdir import prepare_output_dir
 
@@ -87,13 +87,12 @@ def _panels(meta: dict[str, Any], rows: list[dict[str, Any]], group: str | None
     if meta.get("design") == "grid":
         values = sorted({float(r[group]) for r in rows})
         return [(f"{group} = {v:g}", [r for r in rows if math.isclose(float(r[group]), v)], [v]) for v in values]
-    lo, hi = meta["ranges"][group]
-    width = (hi - lo) / BOUNDARY_GROUPS
+    bins = group_bins(*meta["ranges"][group])
     panels = []
-    for k in range(BOUNDARY_GROUPS):
-        a, b = lo + k * width, lo + (k + 1) * width
-        sub = [r for r in rows if a <= float(r[group]) < b or (k == BOUNDARY_GROUPS - 1 and float(r[group]) == b)]
-        panels.append((f"{group} {a:.4g} to {b:.4g}", sub, [float(f"{a + 0.5 * width:.6g}")]))
+    for k, (a, b, centre) in enumerate(bins):
+        last = k == len(bins) - 1
+        sub = [r for r in rows if a <= float(r[group]) < b or (last and float(r[group]) == b)]
+        panels.append((f"{group} {a:.4g} to {b:.4g}", sub, [centre]))
     return panels
 
 

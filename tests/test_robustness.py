@@ -300,7 +300,7 @@ def test_a_sampled_design_bisects_a_small_grid_not_every_sample():
     config = SweepConfig(str(find_problem("paper_transition")), mode="replay")
     factors = [parse_vary(v, "lhs") for v in ("slipway_angle_deg=4:12", "friction=0.1:0.9", "payload_kg=0:260")]
     spec = SweepSpec(config, factors, "lhs", 40, 0)
-    plan = boundary_plan(spec, [])
+    plan = boundary_plan(spec)
     assert len(plan) == BOUNDARY_ANGLES * BOUNDARY_GROUPS
     assert sorted({a for a, _ in plan}) == pytest.approx(list(np.linspace(4, 12, BOUNDARY_ANGLES)))
     assert sorted({g[1] for _, g in plan}) == pytest.approx([260 / 6, 260 / 2, 5 * 260 / 6], rel=1e-5)

@@ -17,7 +17,15 @@ task a worker runs), :mod:`.store` (SQLite), :mod:`.executors` (this process, a 
 :mod:`.progress`, :mod:`.sweep` (run or resume) and :mod:`.boundary` (the feasibility boundary).
 """
 
-from .boundary import BOUNDARY_ANGLES, BOUNDARY_GROUPS, boundary_plan, compute_boundary, feasible_at, least_friction
+from .boundary import (
+    BOUNDARY_ANGLES,
+    BOUNDARY_GROUPS,
+    boundary_plan,
+    compute_boundary,
+    feasible_at,
+    group_bins,
+    least_friction,
+)
 from .designs import (
     DESIGNS,
     PAYLOAD,
@@ -49,5 +57,5 @@ from .sweep import SweepReport, SweepSpec, Task, run_sweep
 __all__ = ["BOUNDARY_ANGLES", "BOUNDARY_GROUPS", "DESIGNS", "METRICS", "MODES", "PAYLOAD", "RETRYABLE", "SUCCESS",
            "WARM_CACHE", "Factor", "PointResult", "Progress", "Store", "SweepConfig", "SweepReport",
            "SweepSpec", "Task", "boundary_key", "boundary_plan", "compute_boundary", "execute", "feasible_at",
-           "grid_design", "least_friction", "normalised", "order_points", "parse_vary", "point_key",
+           "grid_design", "group_bins", "least_friction", "normalised", "order_points", "parse_vary", "point_key",
            "replay_metrics", "require_dask", "run_point", "run_sweep", "sample_design", "solve_metrics"]

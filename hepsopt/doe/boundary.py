@@ -112,7 +112,15 @@ def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, 
     return {**row, "friction_min": hi, "status": f"bisection to {tol:g}{note}"}
 
 
-def boundary_plan(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[tuple[float, tuple[str, float] | None]]:
+def group_bins(low: float, high: float) -> list[tuple[float, float, float]]:
+    """A sampled design's third factor in :data:`BOUNDARY_GROUPS` equal bins: (from, to, centre) each; the
+    boundary is bisected at the centres and the maps draw one panel a bin."""
+    width = (high - low) / BOUNDARY_GROUPS
+    return [(low + i * width, low + (i + 1) * width, float(f"{low + (i + 0.5) * width:.6g}"))
+            for i in range(BOUNDARY_GROUPS)]
+
+
+def boundary_plan(spec: SweepSpec) -> list[tuple[float, tuple[str, float] | None]]:
     """The (angle, group) pairs the boundary is bisected at: a grid's own angles (and values of its third
     factor); for a sampled design a small grid over the swept ranges (:data:`BOUNDARY_ANGLES` angles,
     :data:`BOUNDARY_GROUPS` bin centres of the third factor), not one bisection per sample. Empty when
@@ -127,8 +135,7 @@ def boundary_plan(spec: SweepSpec, rows: list[dict[str, Any]]) -> list[tuple[flo
         groups = sorted(other.values) if other else []
     else:
         angles = [float(f"{a:.6g}") for a in np.linspace(angle.low, angle.high, BOUNDARY_ANGLES)]
-        width = (other.high - other.low) / BOUNDARY_GROUPS if other else 0.0
-        groups = [float(f"{other.low + (i + 0.5) * width:.6g}") for i in range(BOUNDARY_GROUPS)] if other else []
+        groups = [centre for _, _, centre in group_bins(other.low, other.high)] if other else []
     pairs: list[tuple[float, tuple[str, float] | None]] = []
     for g in (groups or [None]):
         pairs += [(a, (other.name, g) if other is not None and g is not None else None) for a in angles]
@@ -143,7 +150,7 @@ def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, schedul
     store = Store(Path(out) / "doe.sqlite")
     try:
         rows = store.rows()
-        plan = boundary_plan(spec, rows)
+        plan = boundary_plan(spec)
         if not plan:
             return [], False
         friction = next(f for f in spec.factors if f.name == "friction")
