@@ -12,14 +12,16 @@ from .problems import Problem, find_problem, load_problem
 from .vehicle import Vehicle
 
 
-def solve_problem(name_or_path: str, vehicle_path: str | Path | None = None, values: dict[str, float] | None = None,
-                  model: str | None = None) -> tuple[Problem, Vehicle, SolveResult, str]:
-    """Load a problem, apply ``values`` (problem or vehicle parameters by TOML name), solve and verify.
+def solve_problem(name_or_path: str | Problem, vehicle_path: str | Path | None = None,
+                  values: dict[str, float] | None = None, model: str | None = None,
+                  ) -> tuple[Problem, Vehicle, SolveResult, str]:
+    """Load a problem (or take a loaded one), apply ``values`` (problem or vehicle parameters by TOML
+    name), solve and verify.
 
     Returns (problem, vehicle, result, model name). Raises :class:`hepsopt.errors.InfeasibleError` with the
     binding limit when there is no solution, :class:`hepsopt.errors.SolverError` when IPOPT fails.
     """
-    problem = load_problem(name_or_path)
+    problem = name_or_path if isinstance(name_or_path, Problem) else load_problem(name_or_path)
     if values:
         problem = problem.with_values(values)
     vehicle = problem.vehicle(vehicle_path)

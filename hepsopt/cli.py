@@ -91,15 +91,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from .physics.validity import warn
     from .plots import plot_solution
     from .problems import load_problem
-    from .solution_report import format_summary, limit_warning, limits_exceeded, write_solution
+    from .solution_report import format_summary, limit_warning, write_solution
 
-    sets = _parse_sets(args.set)
-    loaded = load_problem(args.problem).with_values(sets)  # bad input fails before the folder is made
-    loaded.vehicle(args.vehicle)
+    loaded = load_problem(args.problem).with_values(_parse_sets(args.set))
+    loaded.vehicle(args.vehicle)  # bad input fails before the output folder is made
     out = _out_dir(args, "solve", loaded.name)
     _note_vehicle(args.vehicle or loaded.vehicle_path)
-    problem, vehicle, result, model = solve_problem(args.problem, vehicle_path=args.vehicle, values=sets,
-                                                    model=args.model)
+    problem, vehicle, result, model = solve_problem(loaded, vehicle_path=args.vehicle, model=args.model)
     paths = write_solution(result, problem, vehicle, model, out)
     paths += plot_solution(result.outputs, problem.phases, out, problem.name)
     for ps in result.passes:
@@ -108,7 +106,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
               f"{ps.iterations} iterations ({ps.status}), build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
     print(format_summary(result, problem))
     warn(result.validity)
-    for entry in limits_exceeded(result, problem.phases, problem.options(model)):
+    for entry in result.limits_exceeded:
         print(limit_warning(entry), file=sys.stderr)
     print(f"wrote {out}/solution.json, trajectory.csv and {len(paths) - 2} figures")
     return 0

@@ -70,6 +70,33 @@ class SolveResult:
     extras: dict[str, Any] = field(default_factory=dict)
     #: where the solution left an empirical model's range of validity (:mod:`hepsopt.physics.validity`)
     validity: list[dict[str, Any]] = field(default_factory=list)
+    #: the physical limits the model preset leaves unenforced that the solution exceeds (:func:`limits_exceeded`)
+    limits_exceeded: list[dict[str, Any]] = field(default_factory=list)
+
+
+def limits_exceeded(outputs: list[dict[str, np.ndarray]], phase_names: tuple[str, ...], options: ModelOptions
+                    ) -> list[dict[str, Any]]:
+    """The physical limits a model preset does not enforce that the solution goes past: today the tyre
+    adhesion limit (``traction_limit = off``, the paper's choice). One entry per limit: its name, the
+    largest excess ``excess_N`` (wheel force - mu*N_rear, N) and where (phase, t, s), and the peak use
+    (as ``peak_traction_use``); empty when every limit is enforced or kept."""
+    if options.traction_limit == "on":
+        return []
+    worst: tuple[float, str, float, float] | None = None
+    peak_use = 0.0
+    for name, o in zip(phase_names, outputs, strict=True):
+        if "F_traction_max" not in o or o["t"].size < 2:
+            continue
+        excess = np.asarray(o["F_wheel"], float) - np.asarray(o["F_traction_max"], float)
+        i = int(np.argmax(excess))
+        if worst is None or excess[i] > worst[0]:
+            worst = (float(excess[i]), name, float(o["t"][i]), float(o["s"][i]))
+        peak_use = max(peak_use, float(np.max(o["traction_use"][1:])))
+    if worst is None or worst[0] <= 0.0:
+        return []
+    excess_n, phase, t, s_m = worst
+    return [{"limit": "tyre adhesion: wheel force <= mu*N_rear", "option": "traction_limit = off",
+             "excess_N": excess_n, "peak_use": peak_use, "where": {"phase": phase, "t_s": t, "s_m": s_m}}]
 
 
 def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
@@ -320,6 +347,7 @@ class EgressSolver:
                              nlp=res, collocation_error=col_err,
                              validity=validity.merge(e for mp, out in zip(self.phases, outputs, strict=True)
                                                      for e in validity.assess(mp.name, out, out["t"], out["s"])))
+        result.limits_exceeded = limits_exceeded(outputs, problem.phases, self.options)
         result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
                               "base_transcription": self.transcription})
         self._last = result

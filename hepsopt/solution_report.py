@@ -14,7 +14,6 @@ import numpy as np
 import scipy
 
 from .egress import SolveResult
-from .physics.options import ModelOptions
 from .problems import Problem
 from .vehicle import Vehicle
 
@@ -35,32 +34,8 @@ def peak_metrics(outputs: list[dict[str, np.ndarray]]) -> dict[str, float | None
             "min_axle_load_N": min(loads) if loads else None}
 
 
-def limits_exceeded(res: SolveResult, phase_names: tuple[str, ...], options: ModelOptions) -> list[dict[str, Any]]:
-    """The physical limits a model preset does not enforce that the solution goes past: today the tyre
-    adhesion limit (``traction_limit = off``, the paper's choice). One entry per limit: its name, the
-    largest excess ``excess_N`` (wheel force - mu*N_rear, N) and where (phase, t, s), and the peak use
-    (as ``peak_traction_use``); empty when every limit is enforced or kept."""
-    if options.traction_limit == "on":
-        return []
-    worst: tuple[float, str, float, float] | None = None
-    peak_use = 0.0
-    for name, o in zip(phase_names, res.outputs, strict=True):
-        if "F_traction_max" not in o or o["t"].size < 2:
-            continue
-        excess = np.asarray(o["F_wheel"], float) - np.asarray(o["F_traction_max"], float)
-        i = int(np.argmax(excess))
-        if worst is None or excess[i] > worst[0]:
-            worst = (float(excess[i]), name, float(o["t"][i]), float(o["s"][i]))
-        peak_use = max(peak_use, float(np.max(o["traction_use"][1:])))
-    if worst is None or worst[0] <= 0.0:
-        return []
-    excess_n, phase, t, s_m = worst
-    return [{"limit": "tyre adhesion: wheel force <= mu*N_rear", "option": "traction_limit = off",
-             "excess_N": excess_n, "peak_use": peak_use, "where": {"phase": phase, "t_s": t, "s_m": s_m}}]
-
-
 def limit_warning(entry: dict[str, Any]) -> str:
-    """The terminal line of one :func:`limits_exceeded` entry."""
+    """The terminal line of one :func:`hepsopt.egress.limits_exceeded` entry."""
     w = entry["where"]
     s_m = round(w["s_m"], 2) + 0.0  # no "-0.00"
     return (f"hepsopt: warning: {entry['option']} (the model does not enforce it): {entry['limit']} is exceeded by "
@@ -80,7 +55,7 @@ def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, An
 
 def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: str) -> dict[str, Any]:
     """Everything about a solve as JSON-ready data (SI units); ``limits_exceeded``: see
-    :func:`limits_exceeded`."""
+    :func:`hepsopt.egress.limits_exceeded`."""
     s = summary_rows(res, problem.phases)
     phases = []
     for name, ph, out in zip(problem.phases, res.solution.phases, res.outputs, strict=True):
@@ -97,7 +72,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "phases": phases,
         "verification": {k: _num(v) for k, v in res.verification.items()},
         "validity": res.validity,
-        "limits_exceeded": limits_exceeded(res, problem.phases, problem.options(model)),
+        "limits_exceeded": res.limits_exceeded,
         "collocation_error": res.collocation_error,
         "refinement": [{"pass": ps.index, "intervals": ps.intervals, "max_error": ps.max_error,
                         "iterations": ps.iterations, "status": ps.status, "build_s": ps.build_s,
