@@ -37,7 +37,7 @@ from .designs import (
     point_key,
     sample_design,
 )
-from .executors import execute, require_dask
+from .executors import drain, execute, require_dask
 from .point import (
     METRICS,
     MODES,
@@ -56,6 +56,6 @@ from .sweep import SweepReport, SweepSpec, Task, run_sweep
 
 __all__ = ["BOUNDARY_ANGLES", "BOUNDARY_GROUPS", "DESIGNS", "METRICS", "MODES", "PAYLOAD", "RETRYABLE", "SUCCESS",
            "WARM_CACHE", "Factor", "PointResult", "Progress", "Store", "SweepConfig", "SweepReport",
-           "SweepSpec", "Task", "boundary_key", "boundary_plan", "compute_boundary", "execute", "feasible_at",
+           "SweepSpec", "Task", "boundary_key", "boundary_plan", "compute_boundary", "drain", "execute", "feasible_at",
            "grid_design", "group_bins", "least_friction", "normalised", "order_points", "parse_vary", "point_key",
            "replay_metrics", "require_dask", "run_point", "run_sweep", "sample_design", "solve_metrics"]

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import HepsoptError, InputError, SolverError
 from ..vehicle import FIELDS
 from .designs import point_key
-from .executors import execute
+from .executors import drain
 from .point import SUCCESS, SweepConfig, run_point
 from .progress import Progress
 from .store import Store, boundary_key
@@ -166,17 +166,13 @@ def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, schedul
             tasks.append((spec.config, angle, group, ok, bad, (friction.low, friction.high)))
         bar = Progress(len(plan), len(plan) - len(tasks), noun="boundary bisections", bad="not found") \
             if progress and tasks else None
-        interrupted = False
-        results = execute(least_friction, tasks, workers, scheduler, dask_local)
-        try:
-            for row in results:
-                store.add_boundary(row)
-                if bar:
-                    bar.update(row["friction_min"] is not None)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            results.close()
+
+        def record(row: dict[str, Any]) -> None:
+            store.add_boundary(row)
+            if bar:
+                bar.update(row["friction_min"] is not None)
+
+        interrupted = drain(least_friction, tasks, record, workers, scheduler, dask_local)
         stored = {b["key"]: b for b in store.boundary()}
         keys = [boundary_key(a, g[1] if g else None) for a, g in plan]
         return [stored[k] for k in keys if k in stored], interrupted

@@ -53,6 +53,21 @@ def execute(fn: Callable[..., Any], tasks: list[tuple], workers: int = 1, schedu
     return (fn(*task) for task in tasks)
 
 
+def drain(fn: Callable[..., Any], tasks: list[tuple], each: Callable[[Any], None], workers: int = 1,
+          scheduler: str | None = None, dask_local: int | None = None) -> bool:
+    """Run the tasks (:func:`execute`) and hand every result to ``each`` as it finishes (to store it).
+    Returns whether Ctrl-C stopped the run: then the tasks in flight are dropped and the workers stopped."""
+    results = execute(fn, tasks, workers, scheduler, dask_local)
+    try:
+        for result in results:
+            each(result)
+    except KeyboardInterrupt:
+        return True
+    finally:
+        results.close()
+    return False
+
+
 def _process_pool(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> Iterator[Any]:
     # the workers ignore SIGINT: the parent alone decides, and terminates them with their half-done tasks
     pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=_WorkerContext(),

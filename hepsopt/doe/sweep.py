@@ -13,7 +13,7 @@ from ..errors import InputError
 from ..outdir import prepare_output_dir
 from ..problems import load_problem
 from .designs import DESIGNS, PAYLOAD, Factor, grid_design, normalised, point_key, sample_design
-from .executors import execute, require_dask
+from .executors import drain, require_dask
 from .point import MODES, RETRYABLE, SUCCESS, PointResult, SweepConfig, run_point
 from .progress import Progress
 from .store import Store
@@ -120,25 +120,18 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
         bar = Progress(len(points), len(points) - len(todo)) if progress else None
         counts: dict[str, int] = {}
         t0 = time.perf_counter()
-        interrupted = False
-        n = 0
-        results = execute(run_point, tasks, workers, scheduler, dask_local)
-        try:
-            for res in results:
-                store.add(res, seq[res.key])
-                n += 1
-                counts[res.status] = counts.get(res.status, 0) + 1
-                if bar:
-                    bar.update(res.status in SUCCESS)
-                if on_result:
-                    on_result(res)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            close = getattr(results, "close", None)
-            if close:
-                close()
-        return SweepReport(len(points), len(points) - len(todo), n, counts, time.perf_counter() - t0, interrupted)
+
+        def record(res: PointResult) -> None:
+            store.add(res, seq[res.key])
+            counts[res.status] = counts.get(res.status, 0) + 1
+            if bar:
+                bar.update(res.status in SUCCESS)
+            if on_result:
+                on_result(res)
+
+        interrupted = drain(run_point, tasks, record, workers, scheduler, dask_local)
+        return SweepReport(len(points), len(points) - len(todo), sum(counts.values()), counts,
+                           time.perf_counter() - t0, interrupted)
     finally:
         store.close()
 
