@@ -148,6 +148,44 @@ def cmd_doe(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_size(args: argparse.Namespace) -> int:
+    from .errors import InfeasibleError, SolverError
+    from .sizing import Sizer
+    from .sizing_report import format_summary, plot_sizing, write_sizing
+    from .sizing_spec import load_sizing
+
+    spec = load_sizing(args.problem).with_values(_parse_sets(args.set))
+    if args.two_speed:
+        spec = spec.two_speed_variant()
+    if args.pareto is not None and not 2 <= args.pareto <= 50:
+        raise InputError(f"--pareto {args.pareto}: allowed 2 to 50 points")
+    model = args.model or spec.model
+    out = _out_dir(args, "size", spec.name if model == spec.model else f"{spec.name}_{model}")
+    sizer = Sizer(spec, model)
+    res = sizer.run(pareto=args.pareto or 0, grid=not args.no_grid,
+                    progress=lambda msg: print(f"size: {msg}", file=sys.stderr))
+    paths = write_sizing(res, spec, model, out)  # written whatever the status: nothing computed is lost
+    if res.status != "optimal":
+        error = InfeasibleError if res.status == "infeasible" else SolverError
+        raise error(f"{res.diagnosis} (wrote {paths[0]})")
+    paths += plot_sizing(res, spec, sizer, out)
+    print(format_summary(res, spec))
+    if res.pareto:
+        print("Pareto front (" + spec.pareto_requirement + " time s -> motor mass kg): "
+              + ", ".join(f"{p['time_s']:.4g} -> {p['motor_mass_kg']:.4g}" for p in res.pareto))
+    t = res.timing
+    print(f"timing: {t['total_s']:.1f} s (start solves {t['guess_s']:.1f}, builds {t['build_s']:.1f}, co-design "
+          f"{t['solve_s']:.1f} s in {res.iterations} iterations, verification {t['verify_s']:.1f}"
+          + (f", grid {t['grid_s']:.1f}" if "grid_s" in t else "") + (f", Pareto {t['pareto_s']:.1f}" if
+                                                                      "pareto_s" in t else "") + ")")
+    print(f"wrote {out}/design.toml, sizing.json and {len(paths) - 2} figures")
+    if not res.verification.get("all_met", False):
+        print(f"hepsopt: warning: a requirement is missed in the re-solve or simulation (worst margin "
+              f"{100 * res.verification['worst_margin']:.4f} %)", file=sys.stderr)
+        return 4
+    return 0
+
+
 def cmd_doe_report(args: argparse.Namespace) -> int:
     from .doe_report import write_reports
 
@@ -259,6 +297,21 @@ def build_parser() -> argparse.ArgumentParser:
                         "the order of the points, see the README)")
     p.add_argument("--out", help="output folder (default results/doe/<problem>/)")
     p.set_defaults(func=cmd_doe)
+
+    p = sub.add_parser("size", help="size the motor, gearing and propeller for every requirement (co-design)")
+    p.add_argument("problem", help="sizing problem name (size_egress_motor) or TOML path")
+    p.add_argument("--model", default=None, choices=["consistent", "paper", "printed"],
+                   help="model options (default: the sizing file's, normally consistent)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a vehicle field, a [mass_model] key, DESIGN.lower|upper|start or REQUIREMENT.KEY, "
+                        "e.g. slipway.max_time_s=5")
+    p.add_argument("--two-speed", action="store_true",
+                   help="add a low gear (design variable low_gear_ratio) for the requirements with gear = low")
+    p.add_argument("--pareto", type=int, default=None, metavar="N",
+                   help="also trace N points of motor mass against the pareto requirement's time")
+    p.add_argument("--no-grid", action="store_true", help="skip the grid check of the sized design")
+    p.add_argument("--out", help="output folder (default results/size/<name>/)")
+    p.set_defaults(func=cmd_size)
 
     p = sub.add_parser("doe-report", help="redraw a sweep's CSV, maps and summary from its database")
     p.add_argument("directory")

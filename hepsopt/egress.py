@@ -9,6 +9,7 @@ without a solution.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -23,7 +24,7 @@ from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .ocp.refine import RefinementPass, TranscriptionCache, solve_refined
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
-from .physics import slipway, validity
+from .physics import slipway, thermal, validity
 from .physics.options import ModelOptions
 from .physics.powertrain import wheel_force_from_torque
 from .problems import Problem
@@ -99,6 +100,26 @@ def limits_exceeded(outputs: list[dict[str, np.ndarray]], phase_names: tuple[str
              "excess_N": excess_n, "peak_use": peak_use, "where": {"phase": phase, "t_s": t, "s_m": s_m}}]
 
 
+def add_winding(outputs: list[dict[str, np.ndarray]], vehicle: Vehicle) -> None:
+    """Add the winding temperature ``theta`` along the phases' outputs (from their shaft power), phase after
+    phase from the vehicle's initial temperature (:func:`hepsopt.physics.thermal.integrate_winding`)."""
+    theta = float(vehicle.initial_winding_temperature)
+    for o in outputs:
+        o["theta"] = thermal.integrate_winding(o["t"], (np.asarray(o["P_shaft"]) / vehicle.rated_power_W) ** 2,
+                                               theta, float(vehicle.winding_time_constant_s))
+        theta = float(o["theta"][-1])
+
+
+def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle, p: np.ndarray) -> Solution | None:
+    """A guess without the winding temperature, given it (integrated along it) for a solver whose phases carry it."""
+    if guess is None or guess.phases[0].x.shape[0] == len(solver.states):
+        return guess
+    outputs = [solver.phase_outputs(k, guess, p, states=mission.STATES) for k in range(len(guess.phases))]
+    add_winding(outputs, vehicle)
+    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x, o["theta"]]), state_names=solver.states)
+                     for ph, o in zip(guess.phases, outputs, strict=True)])
+
+
 def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
     """The NLP parameter vector: vehicle fields then :data:`hepsopt.mission.PROBLEM_NAMES` (SI)."""
     si = problem.si()
@@ -126,13 +147,20 @@ def _check_wedge_fits(vehicle: Vehicle, problem: Problem, options: ModelOptions)
 class EgressSolver:
     """A problem's NLP, built once and re-solved at many parameter values."""
 
-    def __init__(self, problem: Problem, options: ModelOptions | None = None, time_limit_s: float | None = None):
-        """``time_limit_s``: IPOPT's wall-clock limit for each NLP solve (None: no limit)."""
+    def __init__(self, problem: Problem, options: ModelOptions | None = None, time_limit_s: float | None = None,
+                 thermal_bound: bool = False):
+        """``time_limit_s``: IPOPT's wall-clock limit for each NLP solve (None: no limit). ``thermal_bound``:
+        the phases carry the winding temperature as a state, bounded by 1 (with ``motor_thermal =
+        winding``, a solve whose horizon is long enough for the limit to bind is handed to such a solver,
+        see :meth:`solve`)."""
         self.problem = problem
         self.time_limit_s = time_limit_s
         self.options = options if options is not None else problem.options()
         self.eps = float(problem.solver["smoothing"])
-        self.phases = [mission.mission_phase(name, self.options, self.eps) for name in problem.phases]
+        self.thermal_bound = thermal_bound
+        self.phases = [mission.mission_phase(name, self.options, self.eps, thermal_bound) for name in problem.phases]
+        self.states = self.phases[0].states
+        self._bounded: EgressSolver | None = None
         self.transcription: Transcription | None = None
         self._last: SolveResult | None = None
         self._scales: list[tuple[float, np.ndarray]] = []
@@ -159,17 +187,22 @@ class EgressSolver:
     def _ocp(self) -> MultiphaseOCP:
         """The OCP of the problem's phases, scaled from the envelope law's trajectory."""
         n = len(self.phases)
-        nx = len(mission.STATES)
+        nx = len(self.states)
         x0 = ca.SX.sym("x0", nx * n)
         xf = ca.SX.sym("xf", nx * n)
         durations = ca.SX.sym("T", n)
         p = ca.SX.sym("p", len(mission.PARAMETER_NAMES))
         _, _, prob = mission.split_parameters(p)
         start, ends = self._start_end(p)
+        veh, _, _ = mission.split_parameters(p)
         e = [x0[0] - start, x0[1] - prob["start_speed_m_s"], x0[2]]
+        names = ["s0", "v0", "E0"]
+        if self.thermal_bound:
+            e.append(x0[3] - veh.initial_winding_temperature)
+            names.append("theta0")
         e += [(xf[nx * k] - ends[k]) for k in range(n)]
         lb, ub = [0.0] * len(e), [0.0] * len(e)
-        names = ["s0", "v0", "E0", *[f"s_end.{ph}" for ph in self.problem.phases]]
+        names += [f"s_end.{ph}" for ph in self.problem.phases]
         if self.problem.objective == "energy":
             e.append(ca.sum1(durations) - prob["max_time_s"])
             lb.append(-np.inf)
@@ -199,6 +232,7 @@ class EgressSolver:
         """Simulate the full-envelope law phase by phase; a stall names the binding limit."""
         start, ends = self._start_end(p)
         s0, v0, e0 = float(start), float(p[len(NAMES) + mission.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
+        th0 = float(p[NAMES.index("initial_winding_temperature")])
         trajs: list[Trajectory] = []
         t_total = 0.0
         for mp, s_end in zip(self.phases, ends, strict=True):
@@ -206,7 +240,7 @@ class EgressSolver:
             traj = simulate(mp.simulator_phase, mission.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
-                            rtol=1e-8, atol=1e-9)
+                            rtol=1e-8, atol=1e-9, theta0=th0)
             traj.states["E_batt"] = traj.states["E_batt"] + e0
             traj.t = traj.t + t_total
             trajs.append(traj)
@@ -214,11 +248,12 @@ class EgressSolver:
                 return EnvelopeRun(trajs, math.inf, True, self._stall_diagnosis(mp, traj, p))
             t_total = float(traj.t[-1])
             s0, v0, e0 = float(s_end), float(traj.v[-1]), float(traj.states["E_batt"][-1])
+            th0 = float(traj.states["theta"][-1])
         return EnvelopeRun(trajs, t_total, False)
 
     def _stall_diagnosis(self, mp: mission.MissionPhase, traj: Trajectory, p: np.ndarray) -> str:
         s_stall = float(traj.s[-1])
-        x = np.array([s_stall, 1e-3, 0.0])
+        x = np.array([s_stall, 1e-3, 0.0, float(traj.states["theta"][-1])][:len(self.states)])
         u = np.asarray(mp.policy(x, p)).ravel()
         y = dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)).ravel(), strict=True))
         resist = y.get("F_i", 0.0) + y.get("F_f", 0.0) + y.get("R", 0.0)
@@ -251,7 +286,8 @@ class EgressSolver:
                                  f"where the hull leaves the water, s = {s_em:.2f} m (+0.05 m), at this angle and mass")
 
     def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
-              refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None) -> SolveResult:
+              refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None,
+              guess: Solution | None = None) -> SolveResult:
         """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
 
         By default every call starts like ``hepsopt solve``, from the full-envelope law, so its answer
@@ -259,15 +295,18 @@ class EgressSolver:
         result instead (fewer iterations near it; on this non-convex NLP the answer may then depend on
         the history); ``start``: the result to warm-start from. On the NLP a start was solved on, its
         multipliers are reused. ``envelope``: also simulate the full-envelope law (the bound
-        ``envelope_time_s``); default only when there is no start. Raises :class:`InfeasibleError`
+        ``envelope_time_s``); default only when there is no start. ``guess``: a trajectory (a
+        :class:`Solution` of these phases, on any mesh) to start from instead of the envelope law, which
+        then need not get up (near the edge of feasibility an optimal control climbs where the envelope
+        law, a sub-optimal one, stalls); the scales are then the guess's. Raises :class:`InfeasibleError`
         (with the binding limit) or :class:`SolverError`; Ctrl-C raises :class:`KeyboardInterrupt`,
         never a solver failure (:func:`hepsopt.interrupt.guard`).
         """
         with interrupt.guard():
-            return self._solve(vehicle, problem, warm, verify, refine, start, envelope)
+            return self._solve(vehicle, problem, warm, verify, refine, start, envelope, guess)
 
     def _solve(self, vehicle: Vehicle, problem: Problem | None, warm: bool, verify: bool, refine: bool,
-               start: SolveResult | None, envelope: bool | None) -> SolveResult:
+               start: SolveResult | None, envelope: bool | None, guess: Solution | None = None) -> SolveResult:
         problem = problem or self.problem
         p = parameter_vector(vehicle, problem)
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
@@ -277,17 +316,39 @@ class EgressSolver:
         if start is None and warm:
             start = self._last
         run = None
-        if envelope or start is None or self.transcription is None:
+        if guess is not None:
+            # scaled from the guess: its phases' durations and largest states
+            self._scales = [(ph.duration, np.abs(ph.x).max(axis=1)) for ph in guess.phases]
+            self._objective_scale = guess.final_time if problem.objective == "time" else max(
+                float(guess.phases[-1].x[2, -1]), 1.0)
+            if self.transcription is not None:
+                self.transcription = self.transcription.with_scales(
+                    [mission.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+        elif envelope or start is None or self.transcription is None:
             run = self.envelope(p)
             if run.stalled:
                 raise InfeasibleError(f"infeasible: {run.diagnosis}")
         timing["guess_s"] = time.perf_counter() - t_start
+        if self.options.motor_thermal == "winding" and not self.thermal_bound:
+            horizon = run.final_time_s if run is not None else 1.05 * (
+                guess.final_time if guess is not None else start.final_time_s)  # type: ignore[union-attr]
+            if problem.objective == "energy":
+                horizon = max(horizon, problem.si()["max_time_s"])
+            if thermal.can_reach_limit(horizon, vehicle.peak_power_kw / vehicle.rated_power_kw,
+                                       vehicle.initial_winding_temperature, vehicle.winding_time_constant_s):
+                # long enough for the winding limit to act: the phases with the winding temperature, bounded
+                # (kept out of the others: an extra state that cannot bind only makes IPOPT's path fragile,
+                # measured at mu = 0.35 and at 10 deg, mu = 0.6)
+                if self._bounded is None:
+                    self._bounded = EgressSolver(self.problem, self.options, self.time_limit_s, thermal_bound=True)
+                return self._bounded._solve(vehicle, problem, warm, verify, refine, None, envelope,
+                                            _with_winding(guess, self._bounded, vehicle, p))
         if run is not None:
             # scaled from this point's envelope run, every time: the scales are NLP parameters, so a kept
             # NLP solves this point as a fresh one would, whatever it was built at
             self._scales = []
             for traj in run.trajectories:
-                mag = np.array([np.abs(traj.states[n]).max() for n in mission.STATES])
+                mag = np.array([np.abs(traj.states[n]).max() for n in self.states])
                 self._scales.append((float(traj.t[-1] - traj.t[0]), mag))
             self._objective_scale = run.final_time_s if problem.objective == "time" else max(
                 float(run.trajectories[-1].states["E_batt"][-1]), 1.0)
@@ -300,7 +361,7 @@ class EgressSolver:
             assert self.transcription is not None
             self._cache = TranscriptionCache(self.transcription.ocp, self._ipopt())
             self._cache.add(self.transcription)
-        res, run = self._first_solve(p, start, run, timing)
+        res, run = self._first_solve(p, start, run, timing, guess)
         if not res.success:
             run = run if run is not None else self.envelope(p)
             if run.stalled:
@@ -332,6 +393,8 @@ class EgressSolver:
                 raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
         sol = res.solution
         outputs = [self.phase_outputs(k, sol, p) for k in range(len(self.phases))]
+        if "theta" not in self.states:  # reported: the winding temperature along the solution
+            add_winding(outputs, vehicle)
         verification: dict[str, Any] = {}
         if verify:
             t2 = time.perf_counter()
@@ -349,17 +412,22 @@ class EgressSolver:
                                                      for e in validity.assess(mp.name, out, out["t"], out["s"])))
         result.limits_exceeded = limits_exceeded(outputs, problem.phases, self.options)
         result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
-                              "base_transcription": self.transcription})
+                              "base_transcription": self.transcription, "solver": self})
         self._last = result
         return result
 
     def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
-                     timing: dict[str, float]) -> tuple[NLPResult, EnvelopeRun | None]:
-        """Solve on the current NLP from ``start`` (or the envelope law); if a warm start fails, retry
-        cold from the envelope law. Returns the result and the envelope run (if one was simulated)."""
+                     timing: dict[str, float], trajectory: Solution | None = None
+                     ) -> tuple[NLPResult, EnvelopeRun | None]:
+        """Solve on the current NLP from ``trajectory``, ``start`` or the envelope law; if a warm start fails,
+        retry cold from the envelope law. Returns the result and the envelope run (if one was simulated)."""
         assert self.transcription is not None
-        guess, warm_from = self._start_guess(start, p, run)
-        res = self.transcription.solve(p, guess, warm_from=warm_from, primal=start is not None)
+        if trajectory is not None:
+            guess, warm_from = trajectory, None
+        else:
+            guess, warm_from = self._start_guess(start, p, run)
+        res = self.transcription.solve(p, guess, warm_from=warm_from,
+                                       primal=start is not None or trajectory is not None)
         timing["solve_s"] += res.solve_s
         timing["iterations"] += res.iterations
         if not res.success and start is not None:
@@ -396,19 +464,25 @@ class EgressSolver:
         t = traj.t - traj.t[0]
         duration = max(float(t[-1]), 1e-2)
         tau = mesh.state_nodes() * duration
-        x = np.vstack([np.interp(tau, t, traj.states[n]) for n in mission.STATES])
+        x = np.vstack([np.interp(tau, t, traj.states[n]) for n in self.states])
         u = np.asarray(self.phases[k].policy(x[:, 1:], p))
-        return PhaseSolution(self.phases[k].name, mission.STATES, mission.CONTROLS, mesh.fractions, mesh.degree,
+        return PhaseSolution(self.phases[k].name, self.states, mission.CONTROLS, mesh.fractions, mesh.degree,
                              float(traj.t[0]), duration, x, u)
 
-    def phase_outputs(self, k: int, sol: Solution, p: np.ndarray) -> dict[str, np.ndarray]:
-        """Every named output of phase ``k`` at its state nodes (controls extrapolated to the first node)."""
-        mp, ph = self.phases[k], sol.phases[k]
+    def phase_outputs(self, k: int, sol: Solution, p: np.ndarray, states: tuple[str, ...] | None = None
+                      ) -> dict[str, np.ndarray]:
+        """Every named output of phase ``k`` at its state nodes (controls extrapolated to the first node).
+        ``states``: the solution's states, when they are not this solver's (a guess without the winding
+        temperature)."""
+        ph = sol.phases[k]
+        states = states or self.states
+        mp = self.phases[k] if states == self.states else mission.mission_phase(
+            self.phases[k].name, self.options, self.eps, "theta" in states)
         t = ph.t_nodes
         u = ph.controls_at(t)
         out = np.asarray(mp.outputs(ph.x, u, p))
         series = {n: out[i] for i, n in enumerate(mp.output_names)}
-        series.update({"t": ph.t_start + t, **{n: ph.x[i] for i, n in enumerate(mission.STATES)}})
+        series.update({"t": ph.t_start + t, **{n: ph.x[i] for i, n in enumerate(states)}})
         return series
 
     def verify(self, sol: Solution, p: np.ndarray) -> dict[str, Any]:
@@ -416,7 +490,7 @@ class EgressSolver:
         :mod:`hepsopt.ocp.replay`), phase after phase from the replayed end of the previous one, and
         compare the states at every node and the arrival time at the end distance."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
-        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0]))
+        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1])[:scale.size])
         x0 = sol.phases[0].x[:, 0].copy()
         worst = 0.0
         per_phase = []

@@ -1,6 +1,9 @@
 """The vehicle's phases as optimal-control phases: water approach, slipway transition, ramp climb.
 
-States ``x = [s (m), v (m/s), E_batt (J)]``; controls ``u = [T_wheel, T_prop]``, the motor torque
+States ``x = [s (m), v (m/s), E_batt (J)]``, and ``theta`` (-), the winding temperature of
+:mod:`hepsopt.physics.thermal`, in the phases built with ``thermal=True`` (bounded by 1: the solver
+uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`); controls
+``u = [T_wheel, T_prop]``, the motor torque
 (N*m) sent to the wheels and to the propeller (one motor shares its torque and power between the two
 paths; only the propeller acts in water, only the wheels on land). The forces come from
 :mod:`hepsopt.phases` through the simulator's CasADi Functions (:func:`hepsopt.simulate.phase_functions`),
@@ -31,10 +34,12 @@ from .physics import propeller, slipway
 from .physics.options import ModelOptions
 from .physics.powertrain import wheel_force_from_torque, wheel_motor_speed
 from .physics.smooth import smax, smin
-from .simulate import phase_functions
+from .simulate import LAW_STATES, phase_functions, thermal_vehicle
 from .vehicle import NAMES, Vehicle
 
 STATES = ("s", "v", "E_batt")
+#: the states of a phase that carries the winding temperature
+THERMAL_STATES = (*STATES, "theta")
 CONTROLS = ("T_wheel", "T_prop")
 #: problem parameters after the vehicle fields in the NLP parameter vector (SI)
 PROBLEM_NAMES = ("slipway_angle_rad", "start_distance_m", "end_distance_m", "start_speed_m_s", "max_time_s")
@@ -152,6 +157,8 @@ class MissionPhase:
     envelope_law: ca.Function
     #: the simulator's phase that gives this phase its forces (:func:`simulator_phase`)
     simulator_phase: str = ""
+    #: the OCP states (:data:`STATES`, or :data:`THERMAL_STATES` with the winding temperature)
+    states: tuple[str, ...] = STATES
 
 
 def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any) -> Any:  # noqa: N803
@@ -167,6 +174,8 @@ def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any) -> Any:  # no
 def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: float) -> Any:
     """The full-envelope law: the torque split (wheels first or propeller first) of the larger push."""
     veh, angle, _ = split_parameters(p)
+    if x.numel() > len(STATES):
+        veh = thermal_vehicle(veh, x[3], options)  # the peak the controller allows at this winding temperature
     v = x[1]
     eta = veh.driveline_efficiency
     t_max, p_max = veh.max_torque_nm, veh.peak_power_W
@@ -197,17 +206,19 @@ def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: fl
 def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, eps: float) -> dict[str, Any]:
     """The simulator's forces at (x, u_sim): the one place the phase physics is evaluated."""
     rhs, _, _, _, names = phase_functions(simulator_phase(phase, options), options, eps)
-    x4 = ca.vertcat(x[0], x[1], x[2], 0.0)
-    xdot, outs = rhs(x4, u_sim, simulator_parameters(phase, p))
+    thermal = x.numel() > len(STATES)
+    x_sim = ca.vertcat(x[0], x[1], x[2], 0.0, x[3] if thermal else 0.0)
+    xdot, outs = rhs(x_sim, u_sim, simulator_parameters(phase, p))
     out = {n: outs[i] for i, n in enumerate(names)}
-    out["xdot"] = xdot[:3]
+    out["xdot"] = ca.vertcat(*[xdot[i] for i in (LAW_STATES if thermal else LAW_STATES[:3])])
     return out
 
 
 @functools.lru_cache(maxsize=32)
-def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -> MissionPhase:
+def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, thermal: bool = False) -> MissionPhase:
     """Build the OCP phase ``water``, ``transition`` or ``land`` (ramp climb) of the egress."""
-    x = ca.SX.sym("x", len(STATES))
+    states = THERMAL_STATES if thermal else STATES
+    x = ca.SX.sym("x", len(states))
     u = ca.SX.sym("u", len(CONTROLS))
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     veh, angle, _ = split_parameters(p)
@@ -244,21 +255,23 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS) -
     inf = np.inf
     u_ub = np.array([0.0 if phase == "water" else inf, 0.0 if phase == "land" and not prop_on_land else inf])
     ocp_phase = Phase(
-        name=phase, state_names=STATES, control_names=CONTROLS, dynamics=dynamics,
-        state_lb=np.array([-inf, 0.0, 0.0]), state_ub=np.array([inf, inf, inf]),
+        name=phase, state_names=states, control_names=CONTROLS, dynamics=dynamics,
+        state_lb=np.array([-inf, 0.0, 0.0, 0.0][:len(states)]),
+        state_ub=np.array([inf, inf, inf, 1.0][:len(states)]),
         control_lb=np.zeros(2), control_ub=u_ub,
-        state_scale=np.array([10.0, 2.0, 1.0e4]), control_scale=np.array([50.0, 20.0]),
+        state_scale=np.array([10.0, 2.0, 1.0e4, 1.0][:len(states)]), control_scale=np.array([50.0, 20.0]),
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
     envelope_law = ca.Function(f"{phase}_envelope_law", [x, p], [to_sim(x, policy(x, p), p)])
     return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law,
-                        simulator_phase(phase, options))
+                        simulator_phase(phase, options), states)
 
 
 def phase_scales(duration_s: float, state_magnitude: np.ndarray) -> tuple[np.ndarray, float]:
     """The (state scale, duration scale) of a phase from a guess: its states' largest magnitudes and its
-    duration, floored (0.1 m, 0.1 m/s, 10 J; 0.01 s)."""
-    return np.maximum(np.asarray(state_magnitude, float), np.array([0.1, 0.1, 10.0])), max(float(duration_s), 1e-2)
+    duration, floored (0.1 m, 0.1 m/s, 10 J, 0.1; 0.01 s)."""
+    mag = np.asarray(state_magnitude, float)
+    return np.maximum(mag, np.array([0.1, 0.1, 10.0, 0.1])[:mag.size]), max(float(duration_s), 1e-2)
 
 
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:

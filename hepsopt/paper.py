@@ -109,7 +109,8 @@ def acceleration(phase: str, vehicle: Vehicle, options: ModelOptions, v: float, 
                  s: float = 0.0) -> float:
     """Acceleration (m/s2) under the envelope law at speed ``v`` (m/s)."""
     _, _, _, closed, _ = phase_functions(phase, options)
-    return float(closed([s, v, 0.0, 0.0], parameter_vector(vehicle, angle_rad))[1])
+    return float(closed([s, v, 0.0, 0.0, float(vehicle.initial_winding_temperature)],
+                        parameter_vector(vehicle, angle_rad))[1])
 
 
 def top_speed(phase: str, vehicle: Vehicle, options: ModelOptions, angle_rad: float = 0.0,

@@ -144,17 +144,26 @@ def problems_dirs() -> list[Path]:
     return [d for i, d in enumerate(dirs) if d.resolve() not in [e.resolve() for e in dirs[:i]]]
 
 
-def available_problems() -> list[str]:
-    """Names of the problems found in :func:`problems_dirs`."""
+def _is_sizing(path: Path) -> bool:
+    try:
+        return read_toml(path, "problem").get("kind") == "sizing"
+    except InputError:
+        return False
+
+
+def available_problems(kind: str = "egress") -> list[str]:
+    """Names of the problems found in :func:`problems_dirs`: the egress problems (``solve``, ``doe``) or,
+    with ``kind = "sizing"``, the sizing problems (``size``)."""
     names: set[str] = set()
     for d in problems_dirs():
         if d.is_dir():
-            names.update(p.stem for p in d.glob("*.toml"))
+            names.update(p.stem for p in d.glob("*.toml") if _is_sizing(p) == (kind == "sizing"))
     return sorted(names)
 
 
-def find_problem(name_or_path: str) -> Path:
-    """Resolve a problem name (see :func:`problems_dirs`) or a TOML path."""
+def find_problem(name_or_path: str, kind: str = "egress") -> Path:
+    """Resolve a problem name (see :func:`problems_dirs`) or a TOML path; ``kind`` only names the known ones
+    in the error."""
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.is_file():
         if not p.is_file():
@@ -164,7 +173,8 @@ def find_problem(name_or_path: str) -> Path:
         candidate = d / f"{name_or_path}.toml"
         if candidate.is_file():
             return candidate
-    raise InputError(f"unknown problem '{name_or_path}' (known: {', '.join(available_problems()) or 'none'})")
+    what = "sizing problem" if kind == "sizing" else "problem"
+    raise InputError(f"unknown {what} '{name_or_path}' (known: {', '.join(available_problems(kind)) or 'none'})")
 
 
 def _table(data: dict[str, Any], key: str, where: str) -> dict[str, Any]:
@@ -179,6 +189,8 @@ def load_problem(name_or_path: str) -> Problem:
     path = find_problem(name_or_path)
     data = read_toml(path, "problem")
     where = str(path)
+    if data.get("kind") == "sizing":
+        raise InputError(f"{where} is a sizing problem: run `hepsopt size {name_or_path}`")
     known = {"name", "description", "vehicle", "model", "objective", "phases", "parameters", "vehicle_overrides",
              "mesh", "solver", "model_options"}
     for key in data:

@@ -1,7 +1,8 @@
 """Forward simulation of a phase with an adaptive integrator and events.
 
 The phase models of :mod:`hepsopt.phases` are turned once into CasADi Functions of the state
-``x = [s, v, E_batt, W_prop]`` (m, m/s, J, J), the propulsion ``u = [F_wheel, thrust, P_shaft]``
+``x = [s, v, E_batt, W_prop, theta]`` (m, m/s, J, J, -: the winding temperature of
+:mod:`hepsopt.physics.thermal`), the propulsion ``u = [F_wheel, thrust, P_shaft]``
 (N, N, W) and the parameters ``p = [vehicle fields..., angle_rad]``, then integrated by scipy's
 adaptive Runge-Kutta (DOP853) with events: a distance reached, a speed reached, a stall.
 The control law is the full motor envelope (the paper's) unless a control function is given.
@@ -9,6 +10,7 @@ The control law is the full motor envelope (the paper's) unless a control functi
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,12 +22,14 @@ from scipy.integrate import solve_ivp
 
 from . import phases
 from .errors import InputError
-from .physics import validity
+from .physics import thermal, validity
 from .physics.options import ModelOptions
 from .physics.smooth import smax
 from .vehicle import NAMES, Vehicle
 
-STATE_NAMES = ("s", "v", "E_batt", "W_prop")
+STATE_NAMES = ("s", "v", "E_batt", "W_prop", "theta")
+#: the states a control law (and the egress OCP) sees: s, v, E_batt, theta
+LAW_STATES = (0, 1, 2, 4)
 CONTROL_NAMES = ("F_wheel", "thrust", "P_shaft")
 
 
@@ -85,6 +89,15 @@ def _forces(phase: str, s: Any, v: Any, u: Any, veh: Any, angle: Any, options: M
     raise InputError(f"unknown phase '{phase}' (allowed: {', '.join(phases.PHASES)})")
 
 
+def thermal_vehicle(veh: Any, theta: Any, options: ModelOptions) -> Any:
+    """The vehicle whose peak power is what the controller allows at winding temperature ``theta``
+    (``motor_thermal = winding``: derated to the rating at the limit), else ``veh``."""
+    if options.motor_thermal != "winding":
+        return veh
+    return dataclasses.replace(veh, peak_power_kw=thermal.available_power(theta, veh.rated_power_kw,
+                                                                          veh.peak_power_kw))
+
+
 def _envelope(phase: str, s: Any, v: Any, veh: Any, angle: Any, options: ModelOptions) -> list[Any]:
     eta = veh.driveline_efficiency
     if phase == "water":
@@ -115,9 +128,10 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
     out = _forces(phase, x[0], x[1], u, veh, angle, options, eps)
     names = tuple(sorted(k for k, val in out.items() if not isinstance(val, str)))
     p_batt = smax(u[2], 0.0, eps) / veh.motor_efficiency
-    xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1])
+    theta_dot = thermal.winding_rate(x[4], u[2], veh.rated_power_W, veh.winding_time_constant_s)
+    xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1], theta_dot)
     rhs = ca.Function(f"{phase}_rhs", [x, u, p], [xdot, ca.vertcat(*[out[k] for k in names])])
-    u_env = ca.vertcat(*_envelope(phase, x[0], x[1], veh, angle, options))
+    u_env = ca.vertcat(*_envelope(phase, x[0], x[1], thermal_vehicle(veh, x[4], options), angle, options))
     env = ca.Function(f"{phase}_envelope", [x, p], [u_env])
     xdot_f = ca.Function(f"{phase}_xdot", [x, u, p], [xdot])
     closed = ca.Function(f"{phase}_closed", [x, p], [ca.substitute(xdot, u, u_env)])
@@ -127,7 +141,8 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
 @dataclass(frozen=True)
 class ControlLaw:
     """A state-feedback law as a CasADi Function: ``function(x, q) -> [F_wheel, thrust, P_shaft]`` of the
-    first three states ``x = [s, v, E_batt]`` and its own parameters ``q`` (``params``). The simulator
+    states ``x = [s, v, E_batt]`` or ``[s, v, E_batt, theta]`` (:data:`LAW_STATES`) and its own parameters ``q``
+    (``params``). The simulator
     fuses it with the dynamics into one Function, one call per right-hand side (a Python callback
     costs three)."""
 
@@ -142,7 +157,7 @@ def _closed_loop(phase: str, options: ModelOptions, eps: float, law: ca.Function
     p = ca.SX.sym("p", len(NAMES) + 1)
     q = ca.SX.sym("q", law.size1_in(1))
     _, _, xdot_f, _, _ = phase_functions(phase, options, eps)
-    u = law(x[:3], q)
+    u = law(ca.vertcat(*[x[i] for i in LAW_STATES[:law.size1_in(0)]]), q)
     return (ca.Function(f"{phase}_closed_law", [x, p, q], [xdot_f(x, u, p)]),
             ca.Function(f"{phase}_law", [x, q], [u]))
 
@@ -156,8 +171,10 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
              v0: float = 0.0, t_end: float = 60.0, s_end: float | None = None, v_target: float | None = None,
              control: Callable[[float, np.ndarray], np.ndarray] | ControlLaw | None = None, n_out: int = 600,
              rtol: float = 1e-9, atol: float = 1e-10, stall_speed: float = 1e-3,
-             max_step: float = np.inf, eps: float = 0.0) -> Trajectory:
+             max_step: float = np.inf, eps: float = 0.0, theta0: float | None = None) -> Trajectory:
     """Integrate one phase from (s0, v0) until ``s_end``, ``v_target``, a stall or ``t_end``.
+
+    ``theta0``: the winding temperature at the start (default: the vehicle's ``initial_winding_temperature``).
 
     ``control(t, x) -> [F_wheel, thrust, P_shaft]`` (a callable, or a :class:`ControlLaw`) replaces the
     envelope law (used to replay an optimal solution; ``eps`` is then the optimiser's smoothing).
@@ -215,7 +232,8 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
         events.append(emerged)
         labels.append("t_emerged")
 
-    x0 = np.array([s0, v0, 0.0, 0.0])
+    th0 = float(vehicle.initial_winding_temperature) if theta0 is None else float(theta0)
+    x0 = np.array([s0, v0, 0.0, 0.0, th0])
     sol = solve_ivp(f, (0.0, t_end), x0, method="DOP853", rtol=rtol, atol=atol, events=events,
                     dense_output=True, max_step=max_step)
     if sol.status < 0:

@@ -50,6 +50,7 @@ def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, An
         "final_speed_m_s": float(res.outputs[-1]["v"][-1]),
         "phase_durations_s": {n: ph.duration for n, ph in zip(phase_names, res.solution.phases, strict=True)},
         **peak_metrics(res.outputs), "envelope_time_s": res.envelope_time_s,
+        "winding_temperature_max": max(float(np.max(o["theta"])) for o in res.outputs),
     }
 
 
@@ -68,6 +69,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "status": res.status, "objective": res.objective, "objective_kind": problem.objective,
         "final_time_s": res.final_time_s, "energy_J": res.energy_J, "final_speed_m_s": s["final_speed_m_s"],
         "peak_shaft_power_W": s["peak_shaft_power_W"], "peak_traction_use": s["peak_traction_use"],
+        "winding_temperature_max": s["winding_temperature_max"],
         "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": _num(res.envelope_time_s),
         "phases": phases,
         "verification": {k: _num(v) for k, v in res.verification.items()},
@@ -125,6 +127,8 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         f"final speed      {s['final_speed_m_s']:.3f} m/s ({3.6 * s['final_speed_m_s']:.2f} km/h)",
         f"battery energy   {res.energy_J / 1000:.3f} kJ",
         f"peak power       {s['peak_shaft_power_W'] / 1000:.3f} kW (shaft)",
+        f"winding temp.    {s['winding_temperature_max']:.3f} of the allowed rise at most"
+        + (" (the thermal limit binds: the peak is derated)" if s["winding_temperature_max"] > 1 - 1e-6 else ""),
         f"peak traction    {100 * trac:.1f} % of mu*N_rear" if trac is not None else "peak traction    n/a",
         f"verification     max rel. error {v.get('max_rel_error', float('nan')):.2e} "
         f"(states {v.get('state_rel_error', float('nan')):.1e}, "

@@ -72,6 +72,13 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
          "maximum motor speed"),
         ("motor_efficiency", "motor", "-", 0.5, 1.0, "assumed: motor + inverter",
          "battery-to-shaft efficiency, for the battery energy"),
+        ("winding_time_constant_s", "motor", "s", 5.0, 3600.0,
+         "assumed: the winding of a small traction PMSM, 30-120 s; with the initial temperature below, the "
+         "packaged peak (1.31 x rated) lasts 31 s, the 30 s peak rating of traction-motor data sheets",
+         "time constant of the winding's first-order temperature rise (motor_thermal = winding)"),
+        ("initial_winding_temperature", "motor", "-", 0.0, 1.0,
+         "assumed: a warm motor, half the allowed rise (the steady state at 71 % of the rating)",
+         "winding temperature rise at the start of a run, as a share of the allowed rise"),
         # --- driveline -------------------------------------------------------------------------
         ("wheel_gear_ratio", "driveline", "-", 1.0, 40.0, "assumed: single reduction of a small EV",
          "motor-to-wheel reduction G_l"),

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .. import interrupt, mission
+from .. import interrupt
 from ..errors import InfeasibleError, InputError, SolverError
 from ..problems import Problem, load_problem
 from ..solution_report import peak_metrics
@@ -182,7 +182,7 @@ def replay_metrics(solver: Any, p: np.ndarray, validity: list[dict[str, Any]] | 
         validity.extend(run.validity())
     outputs = []
     for phase, traj in zip(solver.phases, run.trajectories, strict=True):
-        x = np.vstack([traj.states[n] for n in mission.STATES])
+        x = np.vstack([traj.states[n] for n in phase.states])
         u = np.asarray(phase.policy(x, p))
         outputs.append(dict(zip(phase.output_names, np.asarray(phase.outputs(x, u, p)), strict=True)))
     peaks = peak_metrics(outputs)

@@ -46,6 +46,9 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
     "gradeability_traction": (("power_hyperbola", "envelope"),
                               "gradeability (Fig 11) from P/v with no torque cap, or the motor envelope"),
     "traction_limit": (("off", "on"), "tyre adhesion limit mu*N_driven on the wheel force (paper: off)"),
+    "motor_thermal": (("unlimited", "winding"),
+                      "the peak power: unlimited in time (paper) or limited by the winding temperature, a "
+                      "first-order state with a thermal derating to the continuous rating (physics/thermal.py)"),
     "water_resistance": (("holtrop_mennen", "holtrop_bluff", "table"),
                          "hull resistance: Holtrop-Mennen as published; its viscous part plus the bluff drag "
                          "1/2 rho C_D A_x V^2 of a wheeled hull (no wave regression); or a towing-tank "
@@ -87,6 +90,7 @@ class ModelOptions:
     transition_traction: str = "envelope"
     gradeability_traction: str = "envelope"
     traction_limit: str = "on"
+    motor_thermal: str = "winding"
     water_resistance: str = "holtrop_bluff"
     holtrop_version: str = "1984"
     wedge_volume: str = "prism"
@@ -125,7 +129,7 @@ PAPER = ModelOptions(
     inertia="literal", toe_draft="fitted", water_draft="fixed", propeller_thrust="implemented",
     transition_traction="power_hyperbola", gradeability_traction="power_hyperbola", traction_limit="off",
     water_resistance="holtrop_mennen", holtrop_version="1984", wedge_volume="paper", buoyancy_centre="cg",
-    propeller_immersion="afloat_full", toe_contact="none",
+    propeller_immersion="afloat_full", toe_contact="none", motor_thermal="unlimited",
 )
 PRINTED = PAPER.replace(transition_rolling="printed", eq23_angle="printed", wetted_surface_beam="printed",
                         propeller_thrust="printed")

@@ -1,0 +1,733 @@
+"""Sizing by co-design: the lightest motor, gearing and propeller that meet every requirement.
+
+The design ``z`` (vehicle fields in their file units, plus ``low_gear_ratio`` with a two-speed
+reduction) is shared by every requirement of a :class:`~hepsopt.sizing_spec.SizingSpec` in one NLP
+(:class:`hepsopt.ocp.codesign.CoDesignNLP`): each transient requirement is an egress OCP whose
+parameter vector follows the design (:meth:`Sizer.parameter_function`), the steady-state ones are
+algebraic rows of the design (:meth:`Sizer.steady_rows`), built from the same physics functions the
+simulator integrates. The motor's mass follows its torque and continuous rating
+(:meth:`Sizer.motor_mass`) and the difference to the packaged motor enters every scenario's mass,
+draft and buoyancy.
+
+Nothing the NLP says is taken on trust (:meth:`Sizer.verify`): the design is written as a vehicle,
+every transient requirement is re-solved by the ordinary :class:`~hepsopt.egress.EgressSolver` and
+verified by simulation, every steady one is evaluated by simulation, and a coarse grid over two
+design variables looks for a better feasible design (:meth:`Sizer.grid_check`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from scipy.optimize import brentq
+
+from . import mission, phases
+from .egress import INFEASIBLE_STATUSES, EgressSolver, SolveResult, parameter_vector
+from .errors import HepsoptError, InfeasibleError, InputError, SolverError
+from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario
+from .ocp.solution import Solution
+from .physics import thermal
+from .simulate import simulate
+from .sizing_spec import LOW_GEAR, Requirement, SizingSpec
+from .vehicle import FIELDS, NAMES, Vehicle, load_vehicle
+
+_KMH = 1.0 / 3.6
+#: weight of each transient scenario's time (relative to its own scale) in the objective: picks, among
+#: the designs of equal objective, the trajectories (and designs) that are fastest
+TIE_BREAK = 1e-3
+#: a requirement binds when its relative margin is at most this
+BINDING_MARGIN = 1e-3
+_FORCE, _OMEGA = 1.0e3, 1.0e3
+_IPOPT = {"max_iter": 3000, "tol": 1e-9}
+
+
+@dataclass
+class RequirementResult:
+    """A requirement's value at the sized design, its limit and relative margin (>= 0: met)."""
+
+    name: str
+    kind: str
+    value: float
+    limit: float
+    unit: str
+    margin: float
+    binding: bool
+    sense: str
+    nlp_value: float = float("nan")
+    check: str = ""
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return dataclasses.asdict(self)
+
+
+@dataclass
+class SizingResult:
+    """Everything a sizing produced."""
+
+    status: str
+    objective: float
+    objective_name: str
+    design: dict[str, float]
+    requirements: list[RequirementResult]
+    verification: dict[str, Any]
+    timing: dict[str, float]
+    iterations: int
+    vehicle: Vehicle | None = None
+    resolves: dict[str, SolveResult] = field(default_factory=dict)
+    grid: dict[str, Any] = field(default_factory=dict)
+    pareto: list[dict[str, Any]] = field(default_factory=list)
+    diagnosis: str = ""
+    motor_mass_kg: float = float("nan")
+    codesign: CoDesignResult | None = None
+
+
+class Sizer:
+    """A sizing problem: the design map, the mass model, the requirement rows, the NLP and its checks."""
+
+    def __init__(self, spec: SizingSpec, model: str | None = None):
+        self.spec = spec
+        self.model = model or spec.model
+        from .physics.options import model_options
+
+        self.options = model_options(self.model)
+        self.base = load_vehicle(spec.vehicle_path, spec.vehicle_overrides or None)
+        self.names = spec.design_names
+        lower = np.array([b.lower for b in spec.design])
+        upper = np.array([b.upper for b in spec.design])
+        self.design = DesignVariables(self.names, lower, upper, np.maximum(np.abs(upper), 1e-6))
+        self.start = np.array([b.start for b in spec.design])
+        self.eps = 1e-3
+        self._solvers: dict[str, EgressSolver] = {}
+        self.base_motor_mass_kg = float(self.motor_mass(self.start * 0.0, at_base=True))
+
+    # --- the design map ---------------------------------------------------------------------------
+    def value(self, z: Any, name: str, base: Vehicle | None = None) -> Any:
+        """The value of a vehicle field (or the low gear) at design ``z``: the design's or the base's."""
+        if name in self.names:
+            return z[self.names.index(name)]
+        if name == LOW_GEAR:
+            return self.value(z, "wheel_gear_ratio", base)
+        return getattr(base or self.base, name)
+
+    def motor_mass(self, z: Any, at_base: bool = False) -> Any:
+        """Motor mass (kg) at design ``z`` (or the packaged vehicle's motor with ``at_base``):
+        base + T_max / specific torque + P_rated / specific power (+ the shift with two speeds)."""
+        mm = self.spec.mass_model
+        if at_base:
+            torque, rated = self.base.max_torque_nm, self.base.rated_power_kw
+            shift = 0.0
+        else:
+            torque, rated = self.value(z, "max_torque_nm"), self.value(z, "rated_power_kw")
+            shift = mm["shift_mass_kg"] if self.spec.two_speed else 0.0
+        return mm["motor_base_kg"] + torque / mm["specific_torque_nm_per_kg"] + rated / mm[
+            "specific_power_kw_per_kg"] + shift
+
+    def mass_delta(self, z: Any) -> Any:
+        """Change of the gross (and curb) mass at design ``z`` against the packaged motor (kg)."""
+        return self.motor_mass(z) - self.base_motor_mass_kg
+
+    def scenario_base(self, req: Requirement) -> Vehicle:
+        """The vehicle of a requirement before the design: the base, its problem's and its own overrides."""
+        over: dict[str, float] = {}
+        if req.problem is not None:
+            over.update(req.problem.vehicle_overrides)
+        over.update(req.vehicle_overrides)
+        veh = self.base.replace(**over) if over else self.base
+        if veh.curb_mass_kg > veh.mass_kg:
+            veh = veh.replace(curb_mass_kg=veh.mass_kg)
+        return veh
+
+    def vehicle_vector(self, z: Any, req: Requirement | None, q: Any = None) -> list[Any]:
+        """The vehicle fields (schema order) of a requirement at design ``z``; ``q``: the scenario's base
+        vehicle vector (default: :meth:`scenario_base`, numeric)."""
+        base = self.scenario_base(req) if req is not None else self.base
+        if q is None:
+            q = base.to_vector()
+        low = req is not None and req.gear == "low" and self.spec.two_speed
+        out = []
+        dm = self.mass_delta(z)
+        for i, name in enumerate(NAMES):
+            if name == "wheel_gear_ratio" and low:
+                out.append(z[self.names.index(LOW_GEAR)])
+            elif name in self.names:
+                out.append(z[self.names.index(name)])
+            elif name in ("mass_kg", "curb_mass_kg"):
+                out.append(q[i] + dm)
+            else:
+                out.append(q[i])
+        return out
+
+    def vehicle(self, z: np.ndarray, req: Requirement | None = None) -> Vehicle:
+        """The numeric vehicle of a requirement (or the road vehicle) at design ``z``."""
+        values = [float(v) for v in self.vehicle_vector(np.asarray(z, float), req)]
+        return Vehicle(**dict(zip(NAMES, values, strict=True)))
+
+    def parameter_function(self, req: Requirement) -> ca.Function:
+        """``p(z, q)``: the egress NLP's parameter vector of a transient requirement at design ``z``, from
+        its base parameter vector ``q`` (:func:`hepsopt.egress.parameter_vector`)."""
+        z = ca.MX.sym("z", len(self.names))
+        q = ca.MX.sym("q", len(mission.PARAMETER_NAMES))
+        veh = self.vehicle_vector(z, req, q)
+        p = ca.vertcat(*veh, q[len(NAMES):])
+        return ca.Function(f"design_{req.name}", [z, q], [p])
+
+    # --- steady-state requirements ------------------------------------------------------------------
+    def _powered(self, veh: Vehicle, req: Requirement) -> Vehicle:
+        """The vehicle with the power the requirement runs on (``power = rated``: the continuous rating)."""
+        if req.values.get("power", "rated") == "rated":
+            return dataclasses.replace(veh, peak_power_kw=veh.rated_power_kw)
+        return veh
+
+    def steady_rows(self, z: Any, req: Requirement) -> list[tuple[str, Any, float]]:
+        """The rows ``(label, expression >= 0 when met, scale)`` of a steady-state requirement at ``z``."""
+        veh = Vehicle.from_vector(self.vehicle_vector(z, req))
+        powered = self._powered(veh, req)
+        opts, eps = self.options, self.eps
+        v_req = req.values.get("min_speed_kmh", req.values.get("speed_kmh", req.values.get("to_speed_kmh", 0.0)))
+        v = float(v_req) * _KMH
+        rows: list[tuple[str, Any, float]] = []
+        if req.kind == "top_speed_water":
+            thrust = phases.water_envelope(v, powered, opts, eps)["thrust"]
+            resistance = phases.water_forces(v, 0.0, veh, opts)["R_T"]
+            return [("thrust - resistance", (thrust - resistance) / 100.0, 100.0)]
+        if req.kind == "acceleration":
+            return [("time", self.acceleration_time(veh, v), 1.0)]
+        grade = math.atan(float(req.values.get("grade_percent", 0.0)) / 100.0)
+        f = phases.land_forces(v, 0.0, veh, grade, opts)
+        force = phases.land_envelope(v, powered, grade, opts, eps)
+        rows.append(("wheel force - resistance", (force - f["F_f"] - f["F_w"] - f["F_i"]) / _FORCE, _FORCE))
+        omega = v * veh.wheel_gear_ratio / veh.wheel_radius_m
+        rows.append(("max motor speed - motor speed", (veh.max_speed_rad_s - omega) / _OMEGA, _OMEGA))
+        return rows
+
+    def acceleration_time(self, veh: Any, v_end: float, nodes: int = 24) -> Any:
+        """Time (s) from rest to ``v_end`` (m/s) on a level road at full envelope (peak power): the
+        minimum time, since the largest acceleration at every speed is optimal. The integral of
+        m_eff / (F_wheel - F_res) over the speed, split where the wheel force turns from its torque (or
+        adhesion) cap to the power hyperbola, each part by Gauss-Legendre quadrature."""
+        opts, eps = self.options, self.eps
+        f_low = phases.land_envelope(1e-3, veh, 0.0, opts, eps)  # the cap (torque or adhesion)
+        v_corner = veh.driveline_efficiency * veh.peak_power_W / f_low
+        v_split = 0.5 * (v_corner + v_end - ca.sqrt((v_corner - v_end) ** 2 + 1e-8))
+        x, w = np.polynomial.legendre.leggauss(nodes)
+        m_eff = veh.rotating_mass_factor * veh.mass_kg
+        total = 0.0
+        for lo, hi in ((0.0, v_split), (v_split, v_end)):
+            half = 0.5 * (hi - lo)
+            for xi, wi in zip(x, w, strict=True):
+                v = lo + half * (xi + 1.0)
+                f = phases.land_forces(v, 0.0, veh, 0.0, opts)
+                net = phases.land_envelope(v, veh, 0.0, opts, eps) - f["F_f"] - f["F_w"]
+                total = total + wi * half * m_eff / net
+        return total
+
+    # --- the NLP ----------------------------------------------------------------------------------
+    def limit(self, req: Requirement) -> float:
+        """The bound of a transient or acceleration requirement's time (s): its own, and the peak duration
+        where nothing else limits the peak (the acceleration's quadrature; a transient one without the
+        winding temperature, ``motor_thermal = unlimited``)."""
+        own = float(req.values.get("max_time_s", math.inf))
+        uses_peak = req.kind == "acceleration" or (req.kind == "transient" and self.options.motor_thermal != "winding")
+        return min(own, self.spec.mass_model["peak_duration_s"]) if uses_peak else own
+
+    def _objective(self, z: Any, m: Any, transient: list[Requirement]) -> Any:
+        spec = self.spec
+        if spec.objective == "rated_power":
+            return self.value(z, "rated_power_kw")
+        f = self.motor_mass(z)
+        if spec.objective == "weighted":
+            k = [r.name for r in transient].index(spec.weighted_requirement)
+            f = f + spec.time_weight_kg_per_s * m[k]
+        return f
+
+    def _rows(self, z: Any, m: Any, transient: list[Requirement], relaxed: tuple[str, ...] = ()
+              ) -> tuple[list[Any], list[float], list[float], list[str]]:
+        """The design rows: per requirement, and the motor's own (peak >= rated, overload ratio)."""
+        exprs, lo, hi, owners = [], [], [], []
+        for k, req in enumerate(transient):
+            exprs.append(m[k])
+            lo.append(-np.inf)
+            hi.append(self.limit(req))
+            owners.append(req.name)
+        for req in self.spec.requirements:
+            if req.kind == "transient":
+                continue
+            for _label, expr, _ in self.steady_rows(z, req):
+                exprs.append(expr)
+                if req.kind == "acceleration":
+                    lo.append(-np.inf)
+                    hi.append(self.limit(req))
+                else:
+                    lo.append(0.0)
+                    hi.append(np.inf)
+                owners.append(req.name)
+        peak, rated = self.value(z, "peak_power_kw"), self.value(z, "rated_power_kw")
+        if "peak_power_kw" in self.names or "rated_power_kw" in self.names:
+            exprs += [(peak - rated) / 10.0, (self.spec.mass_model["overload_ratio_max"] * rated - peak) / 10.0]
+            lo += [0.0, 0.0]
+            hi += [np.inf, np.inf]
+            owners += ["motor: peak >= rated", "motor: peak <= overload ratio x rated"]
+            if self.options.motor_thermal == "winding":
+                # the peak must last peak_duration_s from the initial winding temperature
+                ratio = thermal.peak_ratio_for(self.spec.mass_model["peak_duration_s"],
+                                               self.value(z, "initial_winding_temperature"),
+                                               self.value(z, "winding_time_constant_s"))
+                exprs.append((ratio * rated - peak) / 10.0)
+                lo.append(0.0)
+                hi.append(np.inf)
+                owners.append("motor: peak lasts peak_duration_s (winding temperature)")
+        for i, owner in enumerate(owners):
+            if owner in relaxed:
+                lo[i], hi[i] = -np.inf, np.inf
+        return exprs, lo, hi, owners
+
+    def _solver(self, req: Requirement) -> EgressSolver:
+        if req.name not in self._solvers:
+            assert req.problem is not None
+            self._solvers[req.name] = EgressSolver(req.problem, self.options)
+        return self._solvers[req.name]
+
+    def resolve(self, req: Requirement, z: np.ndarray, guess: Solution | None = None) -> SolveResult:
+        """The ordinary minimum-time solve (refined and verified) of a transient requirement at design ``z``,
+        from the envelope law or from ``guess`` (a trajectory of the co-design: near the edge of feasibility
+        the optimal control climbs where the envelope law stalls)."""
+        return self._solver(req).solve(self.vehicle(z, req), req.problem, guess=guess)
+
+    def _guess(self, transient: list[Requirement]) -> tuple[np.ndarray, list[SolveResult]]:
+        """Solve every transient requirement at the start design, else at the most capable one (every
+        design variable at its upper bound); an InfeasibleError names the one no design can meet."""
+        tried = [self.start, self.design.upper.copy()]
+        results: list[SolveResult] = []
+        z_used = self.start
+        for req in transient:
+            last: HepsoptError | None = None
+            for z in tried:
+                try:
+                    self._solver(req).check_geometry(self.vehicle(z, req), req.problem)
+                    results.append(self.resolve(req, z))
+                    if z is not tried[0]:
+                        z_used = tried[1]
+                    break
+                except (InfeasibleError, SolverError) as exc:
+                    last = exc
+            else:
+                up = ", ".join(f"{n} = {u:g}" for n, u in zip(self.names, self.design.upper, strict=True))
+                raise InfeasibleError(f"infeasible: requirement '{req.name}' fails even at the most capable design "
+                                      f"within the bounds ({up}): {last}")
+        return z_used, results
+
+    def build(self, transient: list[Requirement], results: list[SolveResult], relaxed: tuple[str, ...] = ()
+              ) -> tuple[CoDesignNLP, list[str]]:
+        """The co-design NLP on the meshes (and at the scales) of the solves ``results``."""
+        scenarios = []
+        for req, res in zip(transient, results, strict=True):
+            solver = res.extras.get("solver") or self._solver(req)  # the one that solved it (thermal bound or not)
+            ocp = solver._ocp()
+            meshes = res.extras["transcription"].meshes
+            scenarios.append(Scenario(req.name, ocp, meshes, self.parameter_function(req), weight=TIE_BREAK))
+        z = ca.MX.sym("z", len(self.names))
+        m = ca.MX.sym("m", len(transient))
+        exprs, lo, hi, owners = self._rows(z, m, transient, relaxed)
+        objective = ca.Function("objective", [z, m], [self._objective(z, m, transient)])
+        rows = ca.Function("rows", [z, m], [ca.vertcat(*exprs)])
+        nlp = CoDesignNLP(self.design, scenarios, objective, rows, _IPOPT)
+        nlp.row_bounds = (np.array(lo), np.array(hi))  # type: ignore[attr-defined]
+        return nlp, owners
+
+    def _q(self, transient: list[Requirement]) -> list[np.ndarray]:
+        return [parameter_vector(self.scenario_base(r), r.problem) for r in transient]
+
+    def solve_design(self, nlp: CoDesignNLP, transient: list[Requirement], z0: np.ndarray,
+                     results: list[SolveResult], upper_override: dict[int, float] | None = None,
+                     warm_from: CoDesignResult | None = None, scale: float | None = None) -> CoDesignResult:
+        """Solve the co-design NLP from a design and a solution per scenario (or warm from a result)."""
+        lo, hi = nlp.row_bounds  # type: ignore[attr-defined]
+        hi = hi.copy()
+        for i, v in (upper_override or {}).items():
+            hi[i] = v
+        f0 = scale if scale is not None else max(abs(float(ca.Function("f", [], [self._objective(
+            ca.DM(z0), ca.DM([r.final_time_s for r in results]), transient)])()["o0"])), 1e-3)
+        return nlp.solve(self._q(transient), z0, [r.solution for r in results], lo, hi, f0, warm_from=warm_from)
+
+    # --- the whole sizing ---------------------------------------------------------------------------
+    def run(self, pareto: int = 0, grid: bool = True, progress: Any = None) -> SizingResult:
+        """Size, verify, check on a grid and (``pareto`` > 1) trace the front; see the module docstring."""
+        say = progress or (lambda _msg: None)
+        timing: dict[str, float] = {}
+        t0 = time.perf_counter()
+        transient = [r for r in self.spec.requirements if r.kind == "transient"]
+        z0, results = self._guess(transient)
+        timing["guess_s"] = time.perf_counter() - t0
+        say(f"start design solved ({len(transient)} transient requirements) in {timing['guess_s']:.1f} s")
+        build_s = solve_s = 0.0
+        iterations = 0
+        res: CoDesignResult | None = None
+        nlp = owners = None
+        for round_no in range(3):
+            t1 = time.perf_counter()
+            nlp, owners = self.build(transient, results)
+            build_s += time.perf_counter() - t1
+            res = self.solve_design(nlp, transient, z0, results)
+            solve_s += res.solve_s
+            iterations += res.iterations
+            say(f"co-design round {round_no + 1}: {res.status} after {res.iterations} iterations, objective "
+                f"{res.objective:.6g}")
+            if not res.success:
+                break
+            z0 = res.design
+            try:
+                new = [self.resolve(r, z0, sol) for r, sol in zip(transient, res.solutions, strict=True)]
+            except (InfeasibleError, SolverError) as exc:
+                timing["total_s"] = time.perf_counter() - t0
+                design = ", ".join(f"{n} = {v:.5g}" for n, v in zip(self.names, z0, strict=True))
+                return SizingResult(status="failed", objective=res.objective, objective_name=self.spec.objective,
+                                    design=dict(zip(self.names, map(float, z0), strict=True)), requirements=[],
+                                    verification={"resolve_error": str(exc)}, timing=timing, iterations=iterations,
+                                    diagnosis=f"the co-design optimum ({design}) fails the independent re-solve: "
+                                              f"{exc}", codesign=res)
+            # done when every transient requirement is re-solved to its co-design value, or is slack (its
+            # trajectory then does not shape the design)
+            close = all(abs(n.final_time_s - m) <= 1e-4 * max(m, 1.0) or n.final_time_s < 0.999 * self.limit(r)
+                        for n, m, r in zip(new, res.metrics, transient, strict=True))
+            same_mesh = all(n.extras["transcription"].meshes[0].intervals == r.extras["transcription"].meshes[0]
+                            .intervals for n, r in zip(new, results, strict=True))
+            results = new
+            if close or (same_mesh and round_no > 0):
+                break
+        timing["build_s"], timing["solve_s"] = build_s, solve_s
+        assert res is not None and nlp is not None and owners is not None
+        if not res.success:
+            infeasible = res.status in INFEASIBLE_STATUSES
+            diagnosis = self.diagnose(transient, results, z0) if infeasible else (
+                f"the co-design NLP did not converge: IPOPT {res.status} after {res.iterations} iterations")
+            timing["total_s"] = time.perf_counter() - t0
+            return SizingResult(status="infeasible" if infeasible else "failed", objective=float("nan"),
+                                objective_name=self.spec.objective,
+                                design={}, requirements=[], verification={}, timing=timing, iterations=iterations,
+                                diagnosis=diagnosis, codesign=res)
+        z = res.design
+        t2 = time.perf_counter()
+        reqs, verification = self.verify(z, transient, results, res, owners)
+        timing["verify_s"] = time.perf_counter() - t2
+        out = SizingResult(status="optimal", objective=res.objective, objective_name=self.spec.objective,
+                           design=dict(zip(self.names, map(float, z), strict=True)), requirements=reqs,
+                           verification=verification, timing=timing, iterations=iterations,
+                           vehicle=self.vehicle(z), resolves=dict(zip([r.name for r in transient], results,
+                                                                      strict=True)),
+                           motor_mass_kg=float(self.motor_mass(z)), codesign=res)
+        if grid:
+            t3 = time.perf_counter()
+            out.grid = self.grid_check(z, res.objective, transient, [r.solution for r in results])
+            timing["grid_s"] = time.perf_counter() - t3
+            say(f"grid check: {out.grid['evaluated']} designs evaluated, best feasible objective "
+                f"{out.grid['best_objective']:.6g} (sized {res.objective:.6g})")
+        if pareto > 1:
+            t4 = time.perf_counter()
+            out.pareto = self.pareto(pareto, nlp, transient, results, res, owners)
+            timing["pareto_s"] = time.perf_counter() - t4
+        timing["total_s"] = time.perf_counter() - t0
+        return out
+
+    def operating_points(self, z: np.ndarray) -> dict[str, tuple[float, float]]:
+        """(motor speed rad/s, motor torque N*m) of every steady requirement held exactly at its limit."""
+        from .physics import propeller
+
+        pts: dict[str, tuple[float, float]] = {}
+        for req in self.spec.requirements:
+            veh = self.vehicle(z, req)
+            eta, g, r = veh.driveline_efficiency, veh.wheel_gear_ratio, veh.wheel_radius_m
+            if req.kind in ("top_speed_land", "gradeability"):
+                v = float(req.values.get("min_speed_kmh", req.values.get("speed_kmh"))) * _KMH
+                grade = math.atan(float(req.values.get("grade_percent", 0.0)) / 100.0)
+                f = phases.land_forces(v, 0.0, veh, grade, self.options)
+                force = float(f["F_f"] + f["F_w"] + f["F_i"])
+                pts[req.name] = (v * g / r, force * r / (eta * g))
+            elif req.kind == "top_speed_water" and self.options.propeller_thrust == "open_water":
+                v = float(req.values["min_speed_kmh"]) * _KMH
+                resistance = float(phases.water_forces(v, 0.0, veh, self.options)["R_T"])
+                share = float(phases.water_immersion(veh, self.options))
+
+                def excess(n: float, v: float = v, veh: Vehicle = veh, share: float = share,
+                           resistance: float = resistance) -> float:
+                    return float(share * propeller.open_water_thrust(n, v, veh)) - resistance
+                try:
+                    n = brentq(excess, 1e-3, 500.0)
+                except ValueError:
+                    continue
+                gw = veh.propeller_gear_ratio
+                pts[req.name] = (2.0 * math.pi * gw * n, float(propeller.torque_from_speed(n, v, veh)) / (eta * gw))
+        return pts
+
+    # --- checks -------------------------------------------------------------------------------------
+    def steady_value(self, z: np.ndarray, req: Requirement) -> tuple[float, float, str, str]:
+        """(value, limit, unit, sense) of a steady requirement at ``z``, by simulation."""
+        veh = self.vehicle(z, req)
+        powered = self._powered(veh, req)
+        opts = self.options
+        if req.kind == "top_speed_land":
+            v_limit = float(req.values["min_speed_kmh"]) * _KMH
+            tr = simulate("land", powered, opts, v0=0.5 * v_limit, t_end=900.0, n_out=50)
+            v_motor = veh.max_speed_rad_s * veh.wheel_radius_m / veh.wheel_gear_ratio
+            return min(float(tr.v[-1]), v_motor) / _KMH, float(req.values["min_speed_kmh"]), "km/h", "min"
+        if req.kind == "top_speed_water":
+            v_limit = float(req.values["min_speed_kmh"]) * _KMH
+            tr = simulate("water", powered, opts, v0=0.5 * v_limit, t_end=900.0, n_out=50)
+            return float(tr.v[-1]) / _KMH, float(req.values["min_speed_kmh"]), "km/h", "min"
+        if req.kind == "acceleration":
+            v_end = float(req.values["to_speed_kmh"]) * _KMH
+            tr = simulate("land", powered, opts, v0=0.0, t_end=600.0, v_target=v_end, n_out=50)
+            value = float(tr.t[-1]) if tr.status == "target_speed" else math.inf
+            return value, self.limit(req), "s", "max"
+        # gradeability: the steepest grade held at the speed (bisection of the net force), checked by
+        # simulating the required grade from that speed
+        v = float(req.values["speed_kmh"]) * _KMH
+
+        def net(grade: float) -> float:
+            f = phases.land_forces(v, 0.0, veh, grade, opts)
+            return float(phases.land_envelope(v, powered, grade, opts) - f["F_f"] - f["F_w"] - f["F_i"])
+        grade_max = brentq(net, 0.0, math.radians(60.0)) if net(0.0) > 0 and net(math.radians(60.0)) < 0 else 0.0
+        return 100.0 * math.tan(grade_max), float(req.values["grade_percent"]), "%", "min"
+
+    def verify(self, z: np.ndarray, transient: list[Requirement], results: list[SolveResult],
+               res: CoDesignResult, owners: list[str]) -> tuple[list[RequirementResult], dict[str, Any]]:
+        """Every requirement at the sized design by the ordinary solve and by simulation."""
+        out: list[RequirementResult] = []
+        checks: dict[str, Any] = {}
+        for k, (req, r) in enumerate(zip(transient, results, strict=True)):
+            limit = self.limit(req)
+            margin = (limit - r.final_time_s) / limit if math.isfinite(limit) else math.inf
+            ver = r.verification.get("max_rel_error", float("nan"))
+            out.append(RequirementResult(req.name, req.kind, r.final_time_s, limit, "s", margin,
+                                         margin <= BINDING_MARGIN, "max", float(res.metrics[k]),
+                                         f"re-solved ({r.collocation_error:.1e} collocation error), replayed "
+                                         f"({ver:.1e})"))
+            checks[req.name] = {"resolved_time_s": r.final_time_s, "codesign_time_s": float(res.metrics[k]),
+                                "replay_rel_error": ver, "collocation_error": r.collocation_error,
+                                "replayed_time_s": r.verification.get("replayed_final_time_s")}
+        for req in self.spec.requirements:
+            if req.kind == "transient":
+                continue
+            value, limit, unit, sense = self.steady_value(z, req)
+            margin = (value - limit) / limit if sense == "min" else (limit - value) / limit
+            row = [i for i, o in enumerate(owners) if o == req.name]
+            nlp_value = float("nan")
+            if req.kind == "acceleration" and row:
+                nlp_value = float(res.constraints[row[0]])
+            check = "simulated" if req.kind != "gradeability" else "net force bisected"
+            if req.kind == "gradeability":
+                veh = self.vehicle(z, req)
+                v = float(req.values["speed_kmh"]) * _KMH
+                grade = math.atan(limit / 100.0)
+                tr = simulate("land", self._powered(veh, req), self.options, angle_rad=grade, v0=v, t_end=30.0,
+                              n_out=20)
+                drop = max(0.0, 1.0 - float(tr.v[-1]) / v)
+                held = drop <= 1e-4
+                check += (f"; simulated 30 s on {limit:g} % from {req.values['speed_kmh']:g} km/h: "
+                          + ("holds the speed" if held else "slows down") + f" (speed lost {100 * drop:.2g} %)")
+                checks[req.name] = {"held_in_simulation": held, "speed_lost_rel": drop}
+            out.append(RequirementResult(req.name, req.kind, value, limit, unit, margin, margin <= BINDING_MARGIN,
+                                         sense, nlp_value, check))
+        worst = min((r.margin for r in out), default=math.inf)
+        checks["worst_margin"] = worst
+        checks["all_met"] = bool(worst >= -1e-4)
+        checks["binding"] = [r.name for r in out if r.binding]
+        return out, checks
+
+    def feasible(self, z: np.ndarray, transient: list[Requirement], guesses: list[Solution] | None = None
+                 ) -> tuple[bool, str]:
+        """Whether design ``z`` meets every requirement, by the ordinary solves (from the envelope law, then
+        from ``guesses`` when it stalls) and simulation."""
+        for req in self.spec.requirements:
+            if req.kind == "transient":
+                continue
+            value, limit, _, sense = self.steady_value(z, req)
+            margin = (value - limit) / limit if sense == "min" else (limit - value) / limit
+            if margin < -1e-6:
+                return False, f"{req.name} ({value:.4g} against {limit:.4g})"
+        vals = dict(zip(self.names, z, strict=True))
+        if "peak_power_kw" in vals or "rated_power_kw" in vals:
+            peak = vals.get("peak_power_kw", self.base.peak_power_kw)
+            rated = vals.get("rated_power_kw", self.base.rated_power_kw)
+            if peak < rated or peak > self.spec.mass_model["overload_ratio_max"] * rated * (1 + 1e-9):
+                return False, "motor peak/rated ratio"
+            if self.options.motor_thermal == "winding":
+                veh = self.vehicle(z)
+                lasts = thermal.peak_duration(peak / rated, veh.initial_winding_temperature,
+                                              veh.winding_time_constant_s)
+                if lasts < self.spec.mass_model["peak_duration_s"] * (1 - 1e-9):
+                    return False, f"motor peak lasts {lasts:.3g} s"
+        for k, req in enumerate(transient):
+            try:
+                self._solver(req).check_geometry(self.vehicle(z, req), req.problem)
+                try:
+                    r = self.resolve(req, z)
+                except (InfeasibleError, SolverError):
+                    if guesses is None:
+                        raise
+                    r = self.resolve(req, z, guesses[k])
+            except (InfeasibleError, SolverError, InputError) as exc:
+                return False, f"{req.name}: {exc}"
+            if r.final_time_s > self.limit(req) * (1.0 + 1e-6):
+                return False, f"{req.name} ({r.final_time_s:.4g} s)"
+        return True, ""
+
+    def grid_check(self, z: np.ndarray, objective: float, transient: list[Requirement],
+                   guesses: list[Solution] | None = None) -> dict[str, Any]:
+        """A coarse grid over the spec's two design variables (the others at the sized values): the best
+        feasible grid design, by the ordinary solves and simulation, evaluated in order of objective."""
+        grid = self.spec.grid
+        idx = [self.names.index(g) for g in grid]
+        n = self.spec.grid_points
+        axes = [np.linspace(self.design.lower[i], self.design.upper[i], n) for i in idx]
+        # the peak power costs no mass: with the rating on the grid, it takes its largest allowed value
+        tie_peak = "rated_power_kw" in grid and "peak_power_kw" in self.names and "peak_power_kw" not in grid
+        ratio = self.spec.mass_model["overload_ratio_max"]
+        if self.options.motor_thermal == "winding":
+            ratio = min(ratio, float(thermal.peak_ratio_for(self.spec.mass_model["peak_duration_s"],
+                                                            self.base.initial_winding_temperature,
+                                                            self.base.winding_time_constant_s)))
+        cands = []
+        for point in itertools.product(*axes):
+            zz = np.array(z, float).copy()
+            zz[idx] = point
+            if tie_peak:
+                k = self.names.index("peak_power_kw")
+                rated = zz[self.names.index("rated_power_kw")]
+                zz[k] = min(self.design.upper[k], ratio * rated * (1.0 - 1e-9))
+            f = float(ca.Function("f", [], [self._objective(ca.DM(zz), ca.DM.zeros(len(transient)),
+                                                            transient)])()["o0"])
+            cands.append((f, zz))
+        cands.sort(key=lambda c: c[0])
+        evaluated, best, best_z, reasons = 0, math.inf, None, {}
+        for f, zz in cands:
+            f_true = f
+            evaluated += 1
+            ok, why = self.feasible(zz, transient, guesses)
+            if ok:
+                if self.spec.objective == "weighted":
+                    k = [r.name for r in transient].index(self.spec.weighted_requirement)
+                    f_true = f + self.spec.time_weight_kg_per_s * self.resolve(transient[k], zz).final_time_s
+                best, best_z = f_true, zz
+                if self.spec.objective != "weighted":
+                    break
+            else:
+                reasons[why.split(" ")[0].rstrip(":")] = reasons.get(why.split(" ")[0].rstrip(":"), 0) + 1
+            if self.spec.objective == "weighted" and evaluated >= 12:
+                break
+        return {"variables": list(grid), "points": n, "evaluated": evaluated, "of": len(cands),
+                "best_objective": best, "best_design": dict(zip(self.names, map(float, best_z), strict=True))
+                if best_z is not None else None, "sized_objective": objective,
+                "sized_no_worse": bool(objective <= best + 1e-6 * max(abs(best), 1.0)) if math.isfinite(best)
+                else True, "infeasible_by": reasons}
+
+    # --- failure as information -------------------------------------------------------------------
+    def diagnose(self, transient: list[Requirement], results: list[SolveResult], z0: np.ndarray) -> str:
+        """Relax each requirement in turn: those whose removal makes the sizing feasible conflict with the
+        rest. Returns a one-paragraph diagnosis."""
+        fixes = []
+        for req in self.spec.requirements:
+            if req.kind == "transient":
+                keep = [r for r in transient if r.name != req.name]
+                keep_res = [s for r, s in zip(transient, results, strict=True) if r.name != req.name]
+                nlp, _ = self.build(keep, keep_res)
+                res = self.solve_design(nlp, keep, z0, keep_res)
+            else:
+                nlp, _ = self.build(transient, results, relaxed=(req.name,))
+                res = self.solve_design(nlp, transient, z0, results)
+            if res.success:
+                fixes.append(f"without '{req.name}' the best design ({self.spec.objective} {res.objective:.4g}) "
+                             + self._shortfall(req, res.design))
+        if not fixes:
+            return ("infeasible: no single requirement's removal makes the sizing feasible; the bounds of the "
+                    "design cannot meet several requirements together")
+        names = [f.split("'")[1] for f in fixes]
+        return (f"infeasible: {' and '.join(repr(n) for n in names)} conflict within the design bounds: "
+                + "; ".join(fixes))
+
+    def _shortfall(self, req: Requirement, z: np.ndarray) -> str:
+        """What a requirement's value is at a design (that was sized without it), against its limit."""
+        bounds = ", ".join(f"{n} = {v:.4g}" for n, v in zip(self.names, z, strict=True)
+                           if math.isclose(v, self.design.upper[self.names.index(n)], rel_tol=1e-6)
+                           or math.isclose(v, self.design.lower[self.names.index(n)], rel_tol=1e-6))
+        at = f" ({bounds} at {'its bound' if bounds.count('=') == 1 else 'their bounds'})" if bounds else ""
+        if req.kind == "transient":
+            try:
+                value = f"takes {self.resolve(req, z).final_time_s:.4g} s"
+            except (InfeasibleError, SolverError) as exc:
+                value = f"fails it ({str(exc).removeprefix('infeasible: ')})"
+            return f"{value}{at}; needed within {self.limit(req):g} s"
+        value, limit, unit, sense = self.steady_value(z, req)
+        word = "reaches" if sense == "min" else "takes"
+        return f"{word} {value:.4g} {unit}{at}; needed {'>=' if sense == 'min' else '<='} {limit:g} {unit}"
+
+    # --- the Pareto front ---------------------------------------------------------------------------
+    def pareto(self, points: int, nlp: CoDesignNLP, transient: list[Requirement], results: list[SolveResult],
+               best: CoDesignResult, owners: list[str]) -> list[dict[str, Any]]:
+        """The motor mass against the pareto requirement's time by epsilon-constraint: from the sized design's
+        time down to the fastest the bounds allow, each point warm-started from its neighbour."""
+        name = self.spec.pareto_requirement
+        k = [r.name for r in transient].index(name)
+        t_slow = float(best.metrics[k])
+        # the fastest end: minimise the time alone (a second NLP with that objective)
+        saved = self.spec
+        self.spec = dataclasses.replace(saved, objective="weighted", time_weight_kg_per_s=1e4,
+                                        weighted_requirement=name)
+        try:
+            fast_nlp, _ = self.build(transient, results)
+            fast = self.solve_design(fast_nlp, transient, best.design, results)
+        finally:
+            self.spec = saved
+        t_fast = float(fast.metrics[k]) if fast.success else t_slow
+        front = [{"time_s": t_slow, "motor_mass_kg": float(self.motor_mass(best.design)), "status": best.status,
+                  "design": dict(zip(self.names, map(float, best.design), strict=True)), "epsilon_s": math.inf}]
+        row = owners.index(name)
+        prev = best
+        prev_solutions = [dataclasses.replace(r, solution=sol) for r, sol in zip(results, best.solutions, strict=True)]
+        for eps_t in np.linspace(t_slow, t_fast, points)[1:-1]:
+            # each point from its neighbour: its design and trajectories as the (primal) start
+            r = self.solve_design(nlp, transient, prev.design, prev_solutions, upper_override={row: float(eps_t)})
+            front.append({"time_s": float(r.metrics[k]), "motor_mass_kg": float(self.motor_mass(r.design)),
+                          "status": r.status, "design": dict(zip(self.names, map(float, r.design), strict=True)),
+                          "epsilon_s": float(eps_t)})
+            if r.success:
+                prev = r
+                prev_solutions = [dataclasses.replace(s, solution=sol) for s, sol in zip(results, r.solutions,
+                                                                                         strict=True)]
+        # the fast end is the fastest design itself (an epsilon at its time sits on the edge of feasibility)
+        front.append({"time_s": t_fast, "motor_mass_kg": float(self.motor_mass(fast.design)), "status": fast.status,
+                      "design": dict(zip(self.names, map(float, fast.design), strict=True)), "epsilon_s": t_fast})
+        return front
+
+
+def size(spec: SizingSpec, model: str | None = None, pareto: int = 0, grid: bool = True,
+         progress: Any = None) -> SizingResult:
+    """Size a :class:`~hepsopt.sizing_spec.SizingSpec` (see :class:`Sizer`)."""
+    return Sizer(spec, model).run(pareto=pareto, grid=grid, progress=progress)
+
+
+def design_vehicle_toml(result: SizingResult, spec: SizingSpec) -> str:
+    """The sized design as a vehicle TOML (the fields it changes against the packaged vehicle)."""
+    assert result.vehicle is not None
+    from .vehicle import SECTIONS, load_vehicle
+
+    packaged = load_vehicle()
+    lines = [f"# sized by `hepsopt size {spec.name}`: {spec.objective} = {result.objective:.6g}",
+             f"# motor mass {result.motor_mass_kg:.3f} kg (mass model of the sizing file); the gross and curb "
+             "masses follow it"]
+    if spec.two_speed:
+        lines.append(f"# two-speed reduction: wheel_gear_ratio is the road (high) gear; the low gear is "
+                     f"{result.design[LOW_GEAR]!r} (use it with --set wheel_gear_ratio=... on the slipway)")
+    for section in SECTIONS:
+        rows = [f"{f.name} = {float(getattr(result.vehicle, f.name))!r}  # {f.unit}" for f in FIELDS.values()
+                if f.section == section and getattr(result.vehicle, f.name) != getattr(packaged, f.name)]
+        if rows:
+            lines += ["", f"[{section}]", *rows]
+    return "\n".join(lines) + "\n"
