@@ -175,7 +175,8 @@ def cmd_size(args: argparse.Namespace) -> int:
               + ", ".join(f"{p['time_s']:.4g} -> {p['motor_mass_kg']:.4g}" for p in res.pareto))
     t = res.timing
     print(f"timing: {t['total_s']:.1f} s (start solves {t['guess_s']:.1f}, builds {t['build_s']:.1f}, co-design "
-          f"{t['solve_s']:.1f} s in {res.iterations} iterations, verification {t['verify_s']:.1f}"
+          f"{t['solve_s']:.1f} s in {res.iterations} iterations, re-solves {t['resolve_s']:.1f}, verification "
+          f"{t['verify_s']:.1f}"
           + (f", grid {t['grid_s']:.1f}" if "grid_s" in t else "") + (f", Pareto {t['pareto_s']:.1f}" if
                                                                       "pareto_s" in t else "") + ")")
     print(f"wrote {out}/design.toml, sizing.json and {len(paths) - 2} figures")

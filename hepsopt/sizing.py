@@ -102,7 +102,8 @@ class Sizer:
         self.names = spec.design_names
         lower = np.array([b.lower for b in spec.design])
         upper = np.array([b.upper for b in spec.design])
-        self.design = DesignVariables(self.names, lower, upper, np.maximum(np.abs(upper), 1e-6))
+        scale = np.array([b.scale if math.isfinite(b.scale) else max(abs(b.lower), abs(b.upper)) for b in spec.design])
+        self.design = DesignVariables(self.names, lower, upper, np.maximum(scale, 1e-6))
         self.start = np.array([b.start for b in spec.design])
         self.eps = 1e-3
         self._solvers: dict[str, EgressSolver] = {}
@@ -367,7 +368,7 @@ class Sizer:
         z0, results = self._guess(transient)
         timing["guess_s"] = time.perf_counter() - t0
         say(f"start design solved ({len(transient)} transient requirements) in {timing['guess_s']:.1f} s")
-        build_s = solve_s = 0.0
+        build_s = solve_s = resolve_s = 0.0
         iterations = 0
         res: CoDesignResult | None = None
         nlp = owners = None
@@ -383,6 +384,7 @@ class Sizer:
             if not res.success:
                 break
             z0 = res.design
+            t_re = time.perf_counter()
             try:
                 new = [self.resolve(r, z0, sol) for r, sol in zip(transient, res.solutions, strict=True)]
             except (InfeasibleError, SolverError) as exc:
@@ -393,6 +395,7 @@ class Sizer:
                                     verification={"resolve_error": str(exc)}, timing=timing, iterations=iterations,
                                     diagnosis=f"the co-design optimum ({design}) fails the independent re-solve: "
                                               f"{exc}", codesign=res)
+            resolve_s += time.perf_counter() - t_re
             # done when every transient requirement is re-solved to its co-design value, or is slack (its
             # trajectory then does not shape the design)
             close = all(abs(n.final_time_s - m) <= 1e-4 * max(m, 1.0) or n.final_time_s < 0.999 * self.limit(r)
@@ -402,7 +405,7 @@ class Sizer:
             results = new
             if close or (same_mesh and round_no > 0):
                 break
-        timing["build_s"], timing["solve_s"] = build_s, solve_s
+        timing["build_s"], timing["solve_s"], timing["resolve_s"] = build_s, solve_s, resolve_s
         assert res is not None and nlp is not None and owners is not None
         if not res.success:
             infeasible = res.status in INFEASIBLE_STATUSES

@@ -8,7 +8,7 @@ A sizing file (``problems/size_egress_motor.toml``)::
     model = "consistent"           # consistent | paper | printed
     objective = "motor_mass"       # motor_mass | rated_power | weighted
     two_speed = false              # a second, low gear (design variable low_gear_ratio) for gear = "low"
-    [design.max_torque_nm]         # any numeric vehicle field, or low_gear_ratio: lower, upper, start
+    [design.max_torque_nm]         # any numeric vehicle field, or low_gear_ratio: lower, upper, start, scale
     lower = 20.0
     upper = 200.0
     [mass_model]                   # see MASS_MODEL
@@ -94,6 +94,8 @@ class Bound:
     upper: float
     start: float
     unit: str
+    #: the typical magnitude the NLP divides it by (default: the larger bound's magnitude)
+    scale: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -262,15 +264,18 @@ def load_sizing(name_or_path: str) -> SizingSpec:
             raise InputError(f"{where}: design variable '{name}': the mass follows the design (the mass model), "
                              "it is not a design variable")
         if not isinstance(table, dict) or not {"lower", "upper"} <= set(table) or set(table) - {"lower", "upper",
-                                                                                                 "start"}:
-            raise InputError(f"{where}: [design.{name}] needs lower and upper (and optionally start), numbers")
+                                                                                                 "start", "scale"}:
+            raise InputError(f"{where}: [design.{name}] needs lower and upper (and optionally start and scale), "
+                             "numbers")
         vals = {}
         for k, v in table.items():
             if isinstance(v, bool) or not isinstance(v, int | float):
                 raise InputError(f"{where}: [design.{name}] {k} = {v!r}: allowed a number")
             vals[k] = float(v)
         unit = FIELDS[name].unit if name in FIELDS else "-"
-        b = Bound(name, vals["lower"], vals["upper"], vals.get("start", math.nan), unit)
+        b = Bound(name, vals["lower"], vals["upper"], vals.get("start", math.nan), unit, vals.get("scale", math.nan))
+        if "scale" in vals and not (math.isfinite(b.scale) and b.scale > 0):
+            raise InputError(f"{where}: [design.{name}] scale = {b.scale:g}: allowed a positive number")
         if not math.isfinite(b.start):
             b = replace(b, start=b.lower if not (b.lower < b.upper) else 0.5 * (b.lower + b.upper))
         _check_bound(b, where)

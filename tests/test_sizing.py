@@ -213,9 +213,12 @@ def test_shipped_sizing_meets_every_requirement_in_the_independent_checks(tmp_pa
     assert min(r["margin"] for r in reqs.values() if r["margin"] is not None) >= -1e-4
     assert any(r["binding"] and r["margin"] <= 1e-3 for r in reqs.values())
     assert data["grid_check"]["sized_no_worse"] and data["grid_check"]["best_objective"] >= data["objective"]
-    # the co-design NLP's own values agree with the independent re-solve and the simulation
+    # the co-design NLP's own values agree with the independent re-solve and the simulation: to 1e-4 where a
+    # time binds (the NLP is then rebuilt on the re-solved meshes), to 1e-3 where it is slack (its trajectory,
+    # on the meshes of the start design, does not shape the design)
     for name in ("slipway", "egress"):
-        assert reqs[name]["nlp_value"] == pytest.approx(reqs[name]["value"], rel=1e-4)
+        tol = 1e-4 if reqs[name]["binding"] else 1e-3
+        assert reqs[name]["nlp_value"] == pytest.approx(reqs[name]["value"], rel=tol)
     assert reqs["acceleration"]["nlp_value"] == pytest.approx(reqs["acceleration"]["value"], rel=1e-6)
     for name in ("slipway", "egress"):
         assert data["verification"][name]["replay_rel_error"] < 1e-4

@@ -21,12 +21,12 @@ import numpy as np
 
 from .multiphase import (
     DEFAULT_IPOPT,
-    PRIMAL_IPOPT,
-    WARM_IPOPT,
     Mesh,
     MultiphaseOCP,
     guess_on,
+    ipopt_solver,
     pack_guess,
+    run_ipopt,
     scale_values,
     transcribe,
     unpack_solution,
@@ -157,10 +157,7 @@ class CoDesignNLP:
 
     def _solver(self, mode: str) -> ca.Function:
         if mode not in self._solvers:
-            ipopt = dict(self.ipopt_options)
-            ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
-            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
-            self._solvers[mode] = ca.nlpsol("codesign", "ipopt", self._nlp, opts)
+            self._solvers[mode] = ipopt_solver("codesign", self._nlp, self.ipopt_options, mode)
         return self._solvers[mode]
 
     def _scales(self) -> list[tuple]:
@@ -214,12 +211,7 @@ class CoDesignNLP:
         else:
             args["x0"] = self.pack(z0, solutions)
             mode = "primal" if primal else "cold"
-        solver = self._solver(mode)
-        t0 = time.perf_counter()
-        res = solver(**args)
-        elapsed = time.perf_counter() - t0
-        stats = solver.stats()
-        w = np.asarray(res["x"]).ravel()
+        res, stats, elapsed, w = run_ipopt(self._solver(mode), args)
         m, c, f_value = self._metric_function(w, p)
         lam_g = np.asarray(res["lam_g"]).ravel()
         sols = [unpack_solution(sc.ocp.phases, sc.meshes, block.slices, scales, w)

@@ -167,6 +167,23 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
               "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6}
 
 
+def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], mode: str) -> ca.Function:
+    """An IPOPT instance (expanded to SX) of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
+    :data:`PRIMAL_IPOPT`) or ``warm`` (with multipliers: :data:`WARM_IPOPT`)."""
+    ipopt = dict(ipopt_options)
+    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
+    opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
+    return ca.nlpsol(name, "ipopt", nlp, opts)
+
+
+def run_ipopt(solver: ca.Function, args: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any], float, np.ndarray]:
+    """Call an IPOPT instance: (its result, its stats, the seconds it took, the primal solution)."""
+    t0 = time.perf_counter()
+    res = solver(**args)
+    elapsed = time.perf_counter() - t0
+    return res, solver.stats(), elapsed, np.asarray(res["x"]).ravel()
+
+
 def _interval_kernel(ph: Phase, scheme: Any, m_x: ca.DM, m_u: ca.DM, rows_u: list[int], n_params: int
                      ) -> ca.Function:
     """The rows of one interval of a phase, as one SX function of (x at its K + 1 state nodes, u at its
@@ -487,10 +504,7 @@ class Transcription:
     def _solver(self, mode: str) -> ca.Function:
         """The IPOPT instance for a start ``mode``: cold, primal (a good guess) or warm (with multipliers)."""
         if mode not in self._solvers:
-            ipopt = dict(self.ipopt_options)
-            ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
-            opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
-            self._solvers[mode] = ca.nlpsol("ocp", "ipopt", self._nlp, opts)
+            self._solvers[mode] = ipopt_solver("ocp", self._nlp, self.ipopt_options, mode)
         return self._solvers[mode]
 
     @property
@@ -539,12 +553,7 @@ class Transcription:
         if warm_from is not None:
             args["lam_x0"], args["lam_g0"] = warm_from.lam_x, warm_from.lam_g
             mode = "warm"
-        solver = self._solver(mode)
-        t0 = time.perf_counter()
-        res = solver(**args)
-        elapsed = time.perf_counter() - t0
-        stats = solver.stats()
-        w = np.asarray(res["x"]).ravel()
+        res, stats, elapsed, w = run_ipopt(self._solver(mode), args)
         return NLPResult(status=str(stats.get("return_status", "unknown")), success=bool(stats.get("success")),
                          iterations=int(stats.get("iter_count", -1)),
                          objective=float(res["f"]) * self.objective_scale, w=w,
