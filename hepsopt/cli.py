@@ -187,6 +187,39 @@ def cmd_size(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_mission(args: argparse.Namespace) -> int:
+    from .hybrid import load_mission, mission_summary, run_mission
+    from .mission_report import plot_mission, write_mission
+    from .physics.options import model_options
+    from .vehicle import load_vehicle
+
+    mission = load_mission(args.mission)
+    vehicle = load_vehicle(args.vehicle or mission.vehicle_path, _parse_sets(args.set))
+    options = model_options(args.model or mission.model)
+    ems = args.ems or mission.ems
+    out = _out_dir(args, "mission", f"{mission.name}_{ems}")
+    _note_vehicle(args.vehicle or mission.vehicle_path)
+    t0 = time.perf_counter()
+    pt = run_mission(mission, vehicle, options, ems)
+    elapsed = time.perf_counter() - t0
+    paths = write_mission(pt, mission, args.model or mission.model, out)
+    paths += plot_mission(pt, mission, out)
+    m = mission_summary(pt)
+    loss = ", ".join(f"{k} {v / 1e3:.0f}" for k, v in m["losses_J"].items())
+    print(f"mission {mission.name} ({ems} EMS): {m['distance_km']:.2f} km in {m['duration_s']:.0f} s, simulated in "
+          f"{elapsed:.2f} s")
+    print(f"fuel {m['fuel_kg']:.3f} kg ({m['fuel_l']:.3f} l), battery drawn {m['battery_energy_J'] / 1e3:.0f} kJ, "
+          f"traction {m['traction_energy_J'] / 1e3:.0f} kJ, losses (kJ) {loss}")
+    print(f"engine on {m['engine_on_s']:.0f} s in {m['engine_starts']} start(s); SOC {m['soc_min']:.3f} to "
+          f"{m['soc_max']:.3f} (final {m['soc_final']:.3f}); energy balance closes to "
+          f"{m['energy_balance_rel_error']:.1e}")
+    rng = f"{m['range_km']:.0f} km" if m["range_km"] is not None else "n/a"
+    print(f"range on a full charge and one tank at this mission's consumption: {rng}; trace missed for "
+          f"{m['trace_miss']['time_s']:.0f} s, {m['trace_miss']['distance_m']:.1f} m short")
+    print(f"wrote {out}/mission.json, timeseries.csv and mission.png")
+    return 0
+
+
 def cmd_doe_report(args: argparse.Namespace) -> int:
     from .doe_report import write_reports
 
@@ -313,6 +346,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-grid", action="store_true", help="skip the grid check of the sized design")
     p.add_argument("--out", help="output folder (default results/size/<name>/)")
     p.set_defaults(func=cmd_size)
+
+    p = sub.add_parser("mission", help="simulate the series-hybrid powertrain over a mission (cycles, water, idle)")
+    p.add_argument("mission", help="mission name (lake_tour) or TOML path")
+    p.add_argument("--ems", default=None, choices=["thermostat", "follower"],
+                   help="energy management (default: the mission file's)")
+    p.add_argument("--model", default=None, choices=["consistent", "paper", "printed"])
+    common(p)
+    p.set_defaults(func=cmd_mission)
 
     p = sub.add_parser("doe-report", help="redraw a sweep's CSV, maps and summary from its database")
     p.add_argument("directory")

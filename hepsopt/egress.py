@@ -18,7 +18,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from . import interrupt, mission
+from . import egress_phases, interrupt
 from .errors import InfeasibleError, InputError, SolverError
 from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
 from .ocp.refine import RefinementPass, TranscriptionCache, solve_refined
@@ -114,16 +114,16 @@ def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle
     """A guess without the winding temperature, given it (integrated along it) for a solver whose phases carry it."""
     if guess is None or guess.phases[0].x.shape[0] == len(solver.states):
         return guess
-    outputs = [solver.phase_outputs(k, guess, p, states=mission.STATES) for k in range(len(guess.phases))]
+    outputs = [solver.phase_outputs(k, guess, p, states=egress_phases.STATES) for k in range(len(guess.phases))]
     add_winding(outputs, vehicle)
     return Solution([dataclasses.replace(ph, x=np.vstack([ph.x, o["theta"]]), state_names=solver.states)
                      for ph, o in zip(guess.phases, outputs, strict=True)])
 
 
 def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
-    """The NLP parameter vector: vehicle fields then :data:`hepsopt.mission.PROBLEM_NAMES` (SI)."""
+    """The NLP parameter vector: vehicle fields then :data:`hepsopt.egress_phases.PROBLEM_NAMES` (SI)."""
     si = problem.si()
-    return np.array([*vehicle.to_vector(), *[si[n] for n in mission.PROBLEM_NAMES]])
+    return np.array([*vehicle.to_vector(), *[si[n] for n in egress_phases.PROBLEM_NAMES]])
 
 
 def _wedge_ratio(vehicle: Vehicle, angle_rad: float, options: ModelOptions) -> float:
@@ -158,7 +158,8 @@ class EgressSolver:
         self.options = options if options is not None else problem.options()
         self.eps = float(problem.solver["smoothing"])
         self.thermal_bound = thermal_bound
-        self.phases = [mission.mission_phase(name, self.options, self.eps, thermal_bound) for name in problem.phases]
+        self.phases = [egress_phases.egress_phase(name, self.options, self.eps, thermal_bound)
+                       for name in problem.phases]
         self.states = self.phases[0].states
         self._bounded: EgressSolver | None = None
         self.transcription: Transcription | None = None
@@ -171,7 +172,7 @@ class EgressSolver:
     # --- the OCP ----------------------------------------------------------------------------------
     def _start_end(self, p: Any) -> tuple[Any, list[Any]]:
         names = self.problem.phases
-        _, _, prob = mission.split_parameters(p)
+        _, _, prob = egress_phases.split_parameters(p)
         start = -prob["start_distance_m"] if names[0] == "water" else 0.0 * prob["end_distance_m"]
         ends = []
         for k, name in enumerate(names):
@@ -179,7 +180,7 @@ class EgressSolver:
             if name == "water":
                 ends.append(0.0 * prob["end_distance_m"])
             elif name == "transition" and not last:
-                ends.append(mission.emergence_distance(p, self.options))
+                ends.append(egress_phases.emergence_distance(p, self.options))
             else:
                 ends.append(prob["end_distance_m"])
         return start, ends
@@ -191,10 +192,10 @@ class EgressSolver:
         x0 = ca.SX.sym("x0", nx * n)
         xf = ca.SX.sym("xf", nx * n)
         durations = ca.SX.sym("T", n)
-        p = ca.SX.sym("p", len(mission.PARAMETER_NAMES))
-        _, _, prob = mission.split_parameters(p)
+        p = ca.SX.sym("p", len(egress_phases.PARAMETER_NAMES))
+        _, _, prob = egress_phases.split_parameters(p)
         start, ends = self._start_end(p)
-        veh, _, _ = mission.split_parameters(p)
+        veh, _, _ = egress_phases.split_parameters(p)
         e = [x0[0] - start, x0[1] - prob["start_speed_m_s"], x0[2]]
         names = ["s0", "v0", "E0"]
         if self.thermal_bound:
@@ -211,9 +212,10 @@ class EgressSolver:
             objective = xf[nx * (n - 1) + 2]
         else:
             objective = ca.sum1(durations)
-        phases = [mission.with_scales(mp.ocp, t, sc) for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
+        phases = [egress_phases.with_scales(mp.ocp, t, sc)
+                  for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
         return MultiphaseOCP(
-            phases=phases, n_params=len(mission.PARAMETER_NAMES),
+            phases=phases, n_params=len(egress_phases.PARAMETER_NAMES),
             objective=ca.Function("objective", [x0, xf, durations, p], [objective]),
             boundary=ca.Function("boundary", [x0, xf, durations, p], [ca.vertcat(*e)]),
             boundary_lb=np.array(lb), boundary_ub=np.array(ub), boundary_names=tuple(names),
@@ -231,13 +233,13 @@ class EgressSolver:
     def envelope(self, p: np.ndarray) -> EnvelopeRun:
         """Simulate the full-envelope law phase by phase; a stall names the binding limit."""
         start, ends = self._start_end(p)
-        s0, v0, e0 = float(start), float(p[len(NAMES) + mission.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
+        s0, v0, e0 = float(start), float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
         th0 = float(p[NAMES.index("initial_winding_temperature")])
         trajs: list[Trajectory] = []
         t_total = 0.0
         for mp, s_end in zip(self.phases, ends, strict=True):
             v_start = max(v0, 1e-6) if mp.name == "water" else max(v0, 0.02)
-            traj = simulate(mp.simulator_phase, mission.phase_vehicle(mp.name, p), self.options,
+            traj = simulate(mp.simulator_phase, egress_phases.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
                             rtol=1e-8, atol=1e-9, theta0=th0)
@@ -251,7 +253,7 @@ class EgressSolver:
             th0 = float(traj.states["theta"][-1])
         return EnvelopeRun(trajs, t_total, False)
 
-    def _stall_diagnosis(self, mp: mission.MissionPhase, traj: Trajectory, p: np.ndarray) -> str:
+    def _stall_diagnosis(self, mp: egress_phases.EgressPhase, traj: Trajectory, p: np.ndarray) -> str:
         s_stall = float(traj.s[-1])
         x = np.array([s_stall, 1e-3, 0.0, float(traj.states["theta"][-1])][:len(self.states)])
         u = np.asarray(mp.policy(x, p)).ravel()
@@ -280,7 +282,7 @@ class EgressSolver:
         if "transition" in problem.phases:
             _check_wedge_fits(vehicle, problem, self.options)
         if "land" in problem.phases and "transition" in problem.phases:
-            s_em = float(mission.emergence_distance(parameter_vector(vehicle, problem), self.options))
+            s_em = float(egress_phases.emergence_distance(parameter_vector(vehicle, problem), self.options))
             if problem.parameters["end_distance_m"] <= s_em + 0.05:
                 raise InputError(f"end_distance_m = {problem.parameters['end_distance_m']:g} must exceed the point "
                                  f"where the hull leaves the water, s = {s_em:.2f} m (+0.05 m), at this angle and mass")
@@ -323,7 +325,7 @@ class EgressSolver:
                 float(guess.phases[-1].x[2, -1]), 1.0)
             if self.transcription is not None:
                 self.transcription = self.transcription.with_scales(
-                    [mission.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+                    [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
         elif envelope or start is None or self.transcription is None:
             run = self.envelope(p)
             if run.stalled:
@@ -354,7 +356,7 @@ class EgressSolver:
                 float(run.trajectories[-1].states["E_batt"][-1]), 1.0)
             if self.transcription is not None:
                 self.transcription = self.transcription.with_scales(
-                    [mission.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+                    [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
         if self.transcription is None:
             degree = int(problem.mesh["degree"])
             timing["build_s"] += self._build([Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]])
@@ -466,7 +468,7 @@ class EgressSolver:
         tau = mesh.state_nodes() * duration
         x = np.vstack([np.interp(tau, t, traj.states[n]) for n in self.states])
         u = np.asarray(self.phases[k].policy(x[:, 1:], p))
-        return PhaseSolution(self.phases[k].name, self.states, mission.CONTROLS, mesh.fractions, mesh.degree,
+        return PhaseSolution(self.phases[k].name, self.states, egress_phases.CONTROLS, mesh.fractions, mesh.degree,
                              float(traj.t[0]), duration, x, u)
 
     def phase_outputs(self, k: int, sol: Solution, p: np.ndarray, states: tuple[str, ...] | None = None
@@ -476,7 +478,7 @@ class EgressSolver:
         temperature)."""
         ph = sol.phases[k]
         states = states or self.states
-        mp = self.phases[k] if states == self.states else mission.mission_phase(
+        mp = self.phases[k] if states == self.states else egress_phases.egress_phase(
             self.phases[k].name, self.options, self.eps, "theta" in states)
         t = ph.t_nodes
         u = ph.controls_at(t)
@@ -499,7 +501,8 @@ class EgressSolver:
         for k, ph in enumerate(sol.phases):
             key = (k, ph.degree)
             if key not in self._replayers:
-                self._replayers[key] = IntervalIntegrator(self.phases[k].ocp, ph.degree, len(mission.PARAMETER_NAMES))
+                self._replayers[key] = IntervalIntegrator(self.phases[k].ocp, ph.degree,
+                                                          len(egress_phases.PARAMETER_NAMES))
             sim_x = replay_phase(self._replayers[key], ph, p, x0)
             err = float(np.max(np.abs(sim_x - ph.x) / scale[:, None]))
             per_phase.append({"phase": ph.name, "max_rel_error": err, "end_state_sim": sim_x[:, -1].tolist()})

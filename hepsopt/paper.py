@@ -157,17 +157,17 @@ def grade_top_speed(vehicle: Vehicle, options: ModelOptions, grade_percent: floa
 
 def transition_law(vehicle: Vehicle, options: ModelOptions, angle_rad: float) -> ControlLaw | None:
     """The control law of the transition replay: None (the simulator's full-envelope wheel force, the paper's)
-    or, with the open-water propeller, the egress's full-envelope law (:mod:`hepsopt.mission`), which also
+    or, with the open-water propeller, the egress's full-envelope law (:mod:`hepsopt.egress_phases`), which also
     drives the propeller while it is immersed: in the consistent model the rear wheels carry no load at the
     toe, so the propeller must push the vehicle onto its wheels."""
     if options.propeller_thrust != "open_water":
         return None
-    from . import mission
+    from . import egress_phases
 
     problem = {"slipway_angle_rad": angle_rad, "start_distance_m": 0.0, "end_distance_m": TRANSITION_END_M,
                "start_speed_m_s": TRANSITION_U0_M_S, "max_time_s": 60.0}
-    p = np.array([*vehicle.to_vector(), *[problem[n] for n in mission.PROBLEM_NAMES]])
-    return ControlLaw(mission.mission_phase("transition", options).envelope_law, p)
+    p = np.array([*vehicle.to_vector(), *[problem[n] for n in egress_phases.PROBLEM_NAMES]])
+    return ControlLaw(egress_phases.egress_phase("transition", options).envelope_law, p)
 
 
 def replay_transition(vehicle: Vehicle, options: ModelOptions, masses: tuple[float, ...] = MASSES_KG,

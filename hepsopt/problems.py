@@ -144,20 +144,21 @@ def problems_dirs() -> list[Path]:
     return [d for i, d in enumerate(dirs) if d.resolve() not in [e.resolve() for e in dirs[:i]]]
 
 
-def _is_sizing(path: Path) -> bool:
+def _kind(path: Path) -> str:
+    """A problem file's ``kind``: ``egress`` (the default), ``sizing`` or ``mission``."""
     try:
-        return read_toml(path, "problem").get("kind") == "sizing"
+        return str(read_toml(path, "problem").get("kind", "egress"))
     except InputError:
-        return False
+        return "egress"
 
 
 def available_problems(kind: str = "egress") -> list[str]:
-    """Names of the problems found in :func:`problems_dirs`: the egress problems (``solve``, ``doe``) or,
-    with ``kind = "sizing"``, the sizing problems (``size``)."""
+    """Names of the problems found in :func:`problems_dirs` of a ``kind``: ``egress`` (``solve``, ``doe``),
+    ``sizing`` (``size``) or ``mission`` (``mission``)."""
     names: set[str] = set()
     for d in problems_dirs():
         if d.is_dir():
-            names.update(p.stem for p in d.glob("*.toml") if _is_sizing(p) == (kind == "sizing"))
+            names.update(p.stem for p in d.glob("*.toml") if _kind(p) == kind)
     return sorted(names)
 
 
@@ -173,8 +174,23 @@ def find_problem(name_or_path: str, kind: str = "egress") -> Path:
         candidate = d / f"{name_or_path}.toml"
         if candidate.is_file():
             return candidate
-    what = "sizing problem" if kind == "sizing" else "problem"
+    what = {"sizing": "sizing problem", "mission": "mission"}.get(kind, "problem")
     raise InputError(f"unknown {what} '{name_or_path}' (known: {', '.join(available_problems(kind)) or 'none'})")
+
+
+def read_problem_file(name_or_path: str, kind: str, known: set[str]) -> tuple[Path, dict[str, Any], str]:
+    """Find and read a problem file of a ``kind`` (``sizing``, ``mission``): (path, data, where); one-line
+    errors for a file of another kind or an unknown top-level key."""
+    path = find_problem(name_or_path, kind=kind)
+    data = read_toml(path, kind)
+    where = str(path)
+    if data.get("kind") != kind:
+        other = {"sizing": "size", "mission": "mission"}.get(str(data.get("kind")), "solve")
+        raise InputError(f"{where} is not a {kind} problem (no kind = \"{kind}\"): run `hepsopt {other}` on it")
+    for key in data:
+        if key not in known:
+            raise InputError(f"{where}: unknown key '{key}' (allowed: {', '.join(sorted(known))})")
+    return path, data, where
 
 
 def _table(data: dict[str, Any], key: str, where: str) -> dict[str, Any]:
@@ -189,8 +205,9 @@ def load_problem(name_or_path: str) -> Problem:
     path = find_problem(name_or_path)
     data = read_toml(path, "problem")
     where = str(path)
-    if data.get("kind") == "sizing":
-        raise InputError(f"{where} is a sizing problem: run `hepsopt size {name_or_path}`")
+    if data.get("kind") in ("sizing", "mission"):
+        command = "size" if data["kind"] == "sizing" else "mission"
+        raise InputError(f"{where} is a {data['kind']} problem: run `hepsopt {command} {name_or_path}`")
     known = {"name", "description", "vehicle", "model", "objective", "phases", "parameters", "vehicle_overrides",
              "mesh", "solver", "model_options"}
     for key in data:

@@ -28,7 +28,7 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from . import mission, phases
+from . import egress_phases, phases
 from .egress import INFEASIBLE_STATUSES, EgressSolver, SolveResult, parameter_vector
 from .errors import HepsoptError, InfeasibleError, InputError, SolverError
 from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario
@@ -175,7 +175,7 @@ class Sizer:
         """``p(z, q)``: the egress NLP's parameter vector of a transient requirement at design ``z``, from
         its base parameter vector ``q`` (:func:`hepsopt.egress.parameter_vector`)."""
         z = ca.MX.sym("z", len(self.names))
-        q = ca.MX.sym("q", len(mission.PARAMETER_NAMES))
+        q = ca.MX.sym("q", len(egress_phases.PARAMETER_NAMES))
         veh = self.vehicle_vector(z, req, q)
         p = ca.vertcat(*veh, q[len(NAMES):])
         return ca.Function(f"design_{req.name}", [z, q], [p])

@@ -32,8 +32,8 @@ from typing import Any
 
 from .errors import InputError
 from .physics.options import model_options
-from .problems import PROBLEM_FIELDS, Problem, find_problem, load_problem
-from .vehicle import FIELDS, check_value, read_toml
+from .problems import PROBLEM_FIELDS, Problem, load_problem, read_problem_file
+from .vehicle import FIELDS, check_value
 
 #: the design variable of the second (low) gear: the wheel reduction of the requirements with gear = "low"
 LOW_GEAR = "low_gear_ratio"
@@ -230,17 +230,9 @@ def _check_bound(b: Bound, where: str) -> None:
 
 def load_sizing(name_or_path: str) -> SizingSpec:
     """Load and validate a sizing problem by name (``problems/NAME.toml``) or path; one-line errors."""
-    path = find_problem(name_or_path, kind="sizing")
-    data = read_toml(path, "sizing")
-    where = str(path)
-    if data.get("kind") != "sizing":
-        raise InputError(f"{where} is not a sizing problem (no kind = \"sizing\"): run `hepsopt solve` on it")
-    known = {"kind", "name", "description", "vehicle", "model", "objective", "two_speed", "design", "mass_model",
-             "check", "requirements", "time_weight_kg_per_s", "weighted_requirement", "pareto_requirement",
-             "vehicle_overrides"}
-    for key in data:
-        if key not in known:
-            raise InputError(f"{where}: unknown key '{key}' (allowed: {', '.join(sorted(known))})")
+    path, data, where = read_problem_file(name_or_path, "sizing", {
+        "kind", "name", "description", "vehicle", "model", "objective", "two_speed", "design", "mass_model", "check",
+        "requirements", "time_weight_kg_per_s", "weighted_requirement", "pareto_requirement", "vehicle_overrides"})
     model = str(data.get("model", "consistent"))
     model_options(model)
     objective = data.get("objective", "motor_mass")

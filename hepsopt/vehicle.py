@@ -79,6 +79,49 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
         ("initial_winding_temperature", "motor", "-", 0.0, 1.0,
          "assumed: a warm motor, half the allowed rise (the steady state at 71 % of the rating)",
          "winding temperature rise at the start of a run, as a share of the allowed rise"),
+        # --- battery (series hybrid; not used by the egress, which counts the shaft energy) -------
+        ("battery_capacity_kwh", "battery", "kWh", 0.5, 200.0,
+         "assumed: a small series hybrid's pack, 26 NMC cells of 100 Ah in series (about 10 kWh)",
+         "usable-window-independent energy of the pack at its mean open-circuit voltage"),
+        ("battery_ocv_empty_v", "battery", "V", 10.0, 1000.0, "assumed: 26 NMC cells at 3.3 V (SOC 0, linearised)",
+         "open-circuit voltage at SOC 0 (linear in SOC up to the full value)"),
+        ("battery_ocv_full_v", "battery", "V", 10.0, 1000.0, "assumed: 26 NMC cells at 4.15 V (SOC 1)",
+         "open-circuit voltage at SOC 1"),
+        ("battery_resistance_ohm", "battery", "ohm", 1e-3, 2.0,
+         "assumed: 26 cells of about 2 mOhm DC resistance (100 Ah pouch cells) in series",
+         "internal resistance R (losses R I^2)"),
+        ("battery_discharge_power_kw", "battery", "kW", 0.5, 500.0, "assumed: 2C discharge of a 10 kWh pack",
+         "largest terminal power drawn"),
+        ("battery_charge_power_kw", "battery", "kW", 0.1, 500.0, "assumed: 0.6C charge of a 10 kWh pack",
+         "largest terminal power charged (regeneration and the generator together)"),
+        ("soc_min", "battery", "-", 0.0, 1.0, "assumed: the usable window of NMC cells, 15-95 %",
+         "lowest state of charge allowed"),
+        ("soc_max", "battery", "-", 0.0, 1.0, "assumed: the usable window of NMC cells, 15-95 %",
+         "highest state of charge allowed"),
+        ("soc_initial", "battery", "-", 0.0, 1.0, "assumed: a pack charged overnight to 80 %",
+         "state of charge at the start of a mission"),
+        # --- engine-generator -----------------------------------------------------------------
+        ("generator_power_kw", "generator", "kW", 0.5, 200.0,
+         "assumed: the paper's constant-power generator, above the water crossing's demand",
+         "rated electrical power of the engine-generator"),
+        ("generator_best_power_fraction", "generator", "-", 0.2, 1.0,
+         "assumed: a small engine's best BSFC near 80 % of its rating", "share of the rating at the best BSFC"),
+        ("generator_best_bsfc_g_kwh", "generator", "g/kWh", 150.0, 1000.0,
+         "assumed: a small single-cylinder petrol engine (250-270 g/kWh of shaft) and a 90 % generator",
+         "fuel per electrical energy at the best point"),
+        ("generator_bsfc_curvature", "generator", "-", 0.0, 20.0,
+         "assumed: BSFC 25 % above its best at 30 % load", "k of BSFC = best x (1 + k (P/P_rated - best share)^2)"),
+        ("fuel_density_kg_l", "generator", "kg/l", 0.6, 1.0, "standard: EN 228 petrol, 0.720-0.775 kg/l at 15 C",
+         "fuel density"),
+        ("fuel_lhv_mj_kg", "generator", "MJ/kg", 30.0, 50.0, "assumed: petrol's usual 43 MJ/kg",
+         "lower heating value of the fuel"),
+        ("fuel_tank_l", "generator", "l", 1.0, 500.0, "assumed: a small car's tank", "fuel tank volume"),
+        ("generator_min_on_s", "generator", "s", 0.0, 3600.0, "assumed: one warm-up of a small engine",
+         "least running time once started"),
+        ("thermostat_soc_low", "generator", "-", 0.0, 1.0, "assumed (paper sec. 2.1 gives no values)",
+         "the thermostat starts the generator at this SOC"),
+        ("thermostat_soc_high", "generator", "-", 0.0, 1.0, "assumed (paper sec. 2.1 gives no values)",
+         "the thermostat stops the generator at this SOC"),
         # --- driveline -------------------------------------------------------------------------
         ("wheel_gear_ratio", "driveline", "-", 1.0, 40.0, "assumed: single reduction of a small EV",
          "motor-to-wheel reduction G_l"),
@@ -241,6 +284,13 @@ def _cross_check(values: dict[str, float], where: str) -> None:
     if values["curb_mass_kg"] > values["mass_kg"]:
         raise InputError(f"{prefix}curb_mass_kg = {values['curb_mass_kg']:g} exceeds mass_kg = "
                          f"{values['mass_kg']:g}: allowed curb_mass_kg <= mass_kg")
+    checks = [("battery_ocv_empty_v", "battery_ocv_full_v"), ("soc_min", "soc_initial"), ("soc_initial", "soc_max"),
+              ("soc_min", "thermostat_soc_low"), ("thermostat_soc_low", "thermostat_soc_high"),
+              ("thermostat_soc_high", "soc_max")]
+    for low, high in checks:
+        if values[low] > values[high]:
+            raise InputError(f"{prefix}{low} = {values[low]:g} exceeds {high} = {values[high]:g}: allowed "
+                             f"{low} <= {high}")
     if values["peak_power_kw"] < values["rated_power_kw"]:
         raise InputError(f"{prefix}peak_power_kw = {values['peak_power_kw']:g} is below rated_power_kw = "
                          f"{values['rated_power_kw']:g}: allowed peak_power_kw >= rated_power_kw")

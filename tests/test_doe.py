@@ -29,8 +29,8 @@ from hepsopt.doe import (
 )
 from hepsopt.doe_report import write_reports
 from hepsopt.egress import EgressSolver, parameter_vector
+from hepsopt.egress_phases import egress_phase
 from hepsopt.errors import InputError
-from hepsopt.mission import mission_phase
 from hepsopt.problems import load_problem
 
 CLI = [sys.executable, "-m", "hepsopt"]
@@ -206,7 +206,7 @@ def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
     row = least_friction(config, angle, None, [], [], (0.3, 0.9), tol=0.002)
     problem = load_problem(str(problem_file)).with_values({"friction": 0.5})
     p = parameter_vector(problem.vehicle(), problem)
-    land = mission_phase("land", problem.options(), float(problem.solver["smoothing"]))
+    land = egress_phase("land", problem.options(), float(problem.solver["smoothing"]))
     y = dict(zip(land.output_names, np.asarray(land.outputs([5.0, 0.0, 0.0], [0.0, 0.0], p)).ravel(),
                  strict=True))
     mu_static = (y["F_i"] + y["F_f"]) / (y["F_traction_max"] / 0.5)

@@ -21,7 +21,8 @@ def test_every_field_documented_with_unit_range_and_provenance():
     for f in SCHEMA:
         assert f.unit and f.provenance and f.doc
         assert f.low < f.high
-        assert f.provenance.split()[0].rstrip(":") in {"Table", "paper", "eq.", "calibrated", "assumed", "ITTC"}
+        assert f.provenance.split()[0].rstrip(":") in {"Table", "paper", "eq.", "calibrated", "assumed", "ITTC",
+                                                                 "standard"}
 
 
 def test_toml_round_trip(vehicle, tmp_path):

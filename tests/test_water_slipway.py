@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from hepsopt import mission, phases
+from hepsopt import egress_phases, phases
 from hepsopt.errors import InputError
 from hepsopt.paper import replay_water, top_speed
 from hepsopt.physics import propeller, slipway, validity, water
@@ -213,16 +213,17 @@ def test_continuity_at_first_contact_and_at_the_toe(vehicle, theta):
     assert abs(after["N_rear"]) < 1e-3  # the rear wheels just touch at the toe
     # the propeller: one immersion rule, so the egress's water phase and transition push alike at the toe
     p = np.array([*vehicle.to_vector(), th, 10.0, 6.0, 0.0, 60.0])
-    veh, angle, _ = mission.split_parameters(p)
+    veh, angle, _ = egress_phases.split_parameters(p)
     x = [0.0, v, 0.0]
     t_prop = [0.0, 15.0]
-    push = [float(mission.propulsion(ph, x, t_prop, veh, angle, opts)["thrust"]) for ph in ("water", "transition")]
+    push = [float(egress_phases.propulsion(ph, x, t_prop, veh, angle, opts)["thrust"])
+            for ph in ("water", "transition")]
     assert push[0] == pytest.approx(push[1], rel=1e-12)
-    far = float(mission.propulsion("water", [-20.0, v, 0.0], t_prop, veh, angle, opts)["thrust"])
+    far = float(egress_phases.propulsion("water", [-20.0, v, 0.0], t_prop, veh, angle, opts)["thrust"])
     share = float(propeller.immersion_fraction(water.hull_afloat(vehicle).draft_m, vehicle))
     assert far == pytest.approx(share * float(propeller.open_water_thrust(
         propeller.speed_from_torque(vehicle.driveline_efficiency * vehicle.propeller_gear_ratio * 15.0, v, vehicle,
-                                    mission.TORQUE_EPS), v, vehicle)), rel=1e-9)
+                                    egress_phases.TORQUE_EPS), v, vehicle)), rel=1e-9)
 
 
 def test_paper_options_keep_the_paper_hull(vehicle):

@@ -138,7 +138,7 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
 
 
 @dataclass
-class MissionPhase:
+class EgressPhase:
     """An egress phase: the generic OCP phase plus the Functions that report and replay it.
 
     ``to_simulator(x, u, p) -> [F_wheel, thrust, P_shaft]`` (the simulator's controls);
@@ -215,7 +215,7 @@ def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, ep
 
 
 @functools.lru_cache(maxsize=32)
-def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, thermal: bool = False) -> MissionPhase:
+def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, thermal: bool = False) -> EgressPhase:
     """Build the OCP phase ``water``, ``transition`` or ``land`` (ramp climb) of the egress."""
     states = THERMAL_STATES if thermal else STATES
     x = ca.SX.sym("x", len(states))
@@ -263,7 +263,7 @@ def mission_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, t
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
     envelope_law = ca.Function(f"{phase}_envelope_law", [x, p], [to_sim(x, policy(x, p), p)])
-    return MissionPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law,
+    return EgressPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law,
                         simulator_phase(phase, options), states)
 
 

@@ -1,0 +1,400 @@
+"""The series-hybrid powertrain over a mission: speed cycles on land, constant-speed crossings, idling.
+
+A quasi-static (backward-facing, as FASTSim) simulation at the cycle's 1 s steps. At each step the
+driver asks for the trace's next speed; the vehicle reaches it when the wheel force it needs is within
+the motor envelope (torque, peak power), the tyre adhesion and the battery's discharge limit, else it
+accelerates as hard as they allow and the trace miss (time below the trace, distance short) is
+recorded. The road loads come from :func:`hepsopt.phases.land_forces` and the hull's resistance from
+:func:`hepsopt.phases.water_forces` (one physics path with the egress); the shaft power follows with the
+driveline efficiency, the battery's terminal power with the motor-inverter efficiency (a constant, the
+vehicle's ``motor_efficiency``; regeneration on land within the motor envelope and the battery's charge
+limit, the rest to the friction brakes). The energy management (:data:`EMS`) sets the generator's power
+each step; the battery (:mod:`hepsopt.physics.battery`) and the engine-generator
+(:mod:`hepsopt.physics.generator`) close the balance:
+
+    fuel x generator efficiency + battery chemical energy drawn
+        = kinetic energy gained + rolling + aerodynamic + grade + hull resistance + propeller losses
+          + friction brakes + driveline losses + motor losses + battery losses.
+
+Not modelled yet: the optimal energy management, the egress as a mission segment, a motor efficiency
+map and the winding temperature over a mission (the issue on the hybrid side lists them).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import phases
+from .errors import InputError
+from .physics import battery, generator, propeller
+from .physics.options import ModelOptions
+from .physics.powertrain import envelope_wheel_force
+from .vehicle import Vehicle
+
+EMS = ("thermostat", "follower")
+#: the cycles shipped with hepsopt (``hepsopt/data/cycles``, from FASTSim 2.1.5: see its README there)
+CYCLES = ("wltc_low_3", "wltc_medium_3a", "wmtc_part1", "udds", "hwfet")
+
+
+def load_cycle(name_or_path: str) -> tuple[np.ndarray, np.ndarray]:
+    """A speed cycle (time s, speed m/s) by shipped name or from a CSV of two columns, time (s) and speed
+    (m/s), with a header row (FASTSim's ``cycSecs,cycMps,...`` or any two named columns)."""
+    if name_or_path in CYCLES:
+        path = Path(str(resources.files("hepsopt") / "data" / "cycles" / f"{name_or_path}.csv"))
+    else:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise InputError(f"cycle '{name_or_path}': not a shipped cycle ({', '.join(CYCLES)}) nor a CSV file")
+    try:
+        with path.open() as fh:
+            rows = list(csv.reader(fh))
+        data = np.array([[float(r[0]), float(r[1])] for r in rows[1:] if r], float)
+    except (ValueError, IndexError):
+        raise InputError(f"cycle {path}: expected a header row and rows of time (s), speed (m/s)") from None
+    t, v = data[:, 0], data[:, 1]
+    if t.size < 2 or np.any(np.diff(t) <= 0) or np.any(v < 0) or not np.all(np.isfinite(data)):
+        raise InputError(f"cycle {path}: the times must increase and the speeds be finite and >= 0 m/s")
+    return t, v
+
+
+@dataclass
+class Ledger:
+    """Energies of a mission (J), summed step by step; ``series`` keeps the per-step time history."""
+
+    fuel_J: float = 0.0  # noqa: N815
+    fuel_kg: float = 0.0
+    generator_J: float = 0.0  # noqa: N815
+    battery_chemical_J: float = 0.0  # noqa: N815
+    battery_loss_J: float = 0.0  # noqa: N815
+    motor_loss_J: float = 0.0  # noqa: N815
+    driveline_loss_J: float = 0.0  # noqa: N815
+    rolling_J: float = 0.0  # noqa: N815
+    aero_J: float = 0.0  # noqa: N815
+    grade_J: float = 0.0  # noqa: N815
+    hull_J: float = 0.0  # noqa: N815
+    propeller_loss_J: float = 0.0  # noqa: N815
+    brakes_J: float = 0.0  # noqa: N815
+    kinetic_J: float = 0.0  # noqa: N815
+    engine_on_s: float = 0.0
+    engine_starts: int = 0
+    time_short_s: float = 0.0
+    distance_short_m: float = 0.0
+    distance_m: float = 0.0
+    series: dict[str, list[float]] = field(default_factory=dict)
+
+    def record(self, **values: float) -> None:
+        """Append one step's values to the time history."""
+        for k, v in values.items():
+            self.series.setdefault(k, []).append(float(v))
+
+    @property
+    def losses_J(self) -> dict[str, float]:  # noqa: N802
+        """Every loss by component (J): generator, battery, motor-inverter, driveline, propeller, brakes."""
+        return {"generator": self.fuel_J - self.generator_J, "battery": self.battery_loss_J,
+                "motor_inverter": self.motor_loss_J, "driveline": self.driveline_loss_J,
+                "propeller": self.propeller_loss_J, "brakes": self.brakes_J}
+
+    @property
+    def traction_J(self) -> float:  # noqa: N802
+        """What the motion took (J): kinetic energy gained and every road and hull load."""
+        return self.kinetic_J + self.rolling_J + self.aero_J + self.grade_J + self.hull_J
+
+    def balance_rel_error(self) -> float:
+        """|supplied - used| / the total: fuel x efficiency + battery drawn against traction + losses."""
+        supplied = self.generator_J + self.battery_chemical_J
+        used = (self.traction_J + self.battery_loss_J + self.motor_loss_J + self.driveline_loss_J
+                + self.propeller_loss_J + self.brakes_J)
+        scale = max(abs(self.generator_J) + abs(self.battery_chemical_J), 1.0)
+        return abs(supplied - used) / scale
+
+
+class Powertrain:
+    """The vehicle's series-hybrid powertrain stepping through a mission under an EMS."""
+
+    def __init__(self, vehicle: Vehicle, options: ModelOptions, ems: str = "thermostat"):
+        if ems not in EMS:
+            raise InputError(f"--ems {ems}: allowed {', '.join(EMS)}")
+        self.veh, self.options, self.ems = vehicle, options, ems
+        self.soc = float(vehicle.soc_initial)
+        self.engine_on = False
+        self.on_since = 0.0
+        self.t = 0.0
+        self.v = 0.0
+        self.ledger = Ledger()
+
+    # --- the energy management ----------------------------------------------------------------------
+    def generator_power(self, demand_W: float) -> float:  # noqa: N803
+        """The generator's electrical power (W) this step, for a battery-side demand (W).
+
+        ``thermostat`` (the paper's): on at ``thermostat_soc_low``, off at ``thermostat_soc_high`` (after its
+        least on-time), at its best-BSFC power while on. ``follower`` (a load follower): switched by the
+        same thresholds, it supplies the demand plus a tenth of its rating to charge, within 20 % of its
+        rating and the rating."""
+        veh = self.veh
+        was_on = self.engine_on
+        running = self.t - self.on_since
+        if self.ems == "thermostat":
+            if not self.engine_on and self.soc <= veh.thermostat_soc_low:
+                self.engine_on = True
+            elif self.engine_on and self.soc >= veh.thermostat_soc_high and running >= veh.generator_min_on_s:
+                self.engine_on = False
+            power = generator.best_power_W(veh) if self.engine_on else 0.0
+        else:
+            if not self.engine_on and self.soc <= veh.thermostat_soc_low:
+                self.engine_on = True
+            elif self.engine_on and self.soc >= veh.thermostat_soc_high and running >= veh.generator_min_on_s:
+                self.engine_on = False
+            rated = veh.generator_power_kw * 1e3
+            power = min(max(demand_W + 0.1 * rated, 0.2 * rated), rated) if self.engine_on else 0.0
+        if self.engine_on and not was_on:
+            self.on_since = self.t
+            self.ledger.engine_starts += 1
+        return power
+
+    def charge_limit_W(self) -> float:  # noqa: N802
+        """The terminal power the battery may take (W): its charge limit, none at the top of its window."""
+        return 0.0 if self.soc >= self.veh.soc_max else self.veh.battery_charge_power_kw * 1e3
+
+    def discharge_limit_W(self) -> float:  # noqa: N802
+        """The terminal power the battery may give (W): its discharge limit, none at the bottom of its window."""
+        return 0.0 if self.soc <= self.veh.soc_min else self.veh.battery_discharge_power_kw * 1e3
+
+    # --- one step -----------------------------------------------------------------------------------
+    def _battery(self, battery_power_W: float, dt: float) -> None:  # noqa: N803
+        self.soc, chem, loss = battery.step(battery_power_W, self.soc, dt, self.veh)
+        self.ledger.battery_chemical_J += chem
+        self.ledger.battery_loss_J += loss
+
+    def _electrical(self, motor_electric_W: float, dt: float) -> None:  # noqa: N803
+        """Share a motor's electrical power between the generator and the battery for one step."""
+        veh = self.veh
+        p_gen = self.generator_power(motor_electric_W)
+        charge_max = self.charge_limit_W()
+        if motor_electric_W - p_gen < -charge_max:  # the battery cannot take it all: the generator gives less
+            p_gen = max(0.0, motor_electric_W + charge_max)
+        fuel = generator.fuel_rate_kg_s(p_gen, veh) * dt
+        self.ledger.fuel_kg += fuel
+        self.ledger.fuel_J += fuel * veh.fuel_lhv_mj_kg * 1e6
+        self.ledger.generator_J += p_gen * dt
+        if self.engine_on:
+            self.ledger.engine_on_s += dt
+        self._battery(motor_electric_W - p_gen, dt)
+        self.ledger.record(t=self.t, soc=self.soc, P_generator=p_gen, P_battery=motor_electric_W - p_gen,
+                           P_motor=motor_electric_W, engine_on=float(self.engine_on))
+
+    def land_step(self, v_target: float, dt: float, grade_rad: float = 0.0) -> None:
+        """Drive one step on land toward the speed ``v_target`` (m/s)."""
+        veh, opts = self.veh, self.options
+        eta_d, eta_m = veh.driveline_efficiency, veh.motor_efficiency
+        m_eff = veh.rotating_mass_factor * veh.mass_kg
+
+        def wheel_force(v1: float) -> tuple[float, dict[str, Any]]:
+            v_avg = 0.5 * (self.v + v1)
+            f = phases.land_forces(v_avg, 0.0, veh, grade_rad, opts)
+            return m_eff * (v1 - self.v) / dt + float(f["F_f"] + f["F_w"] + f["F_i"]), f
+
+        def available(v1: float) -> float:
+            """The wheel force the motor, the tyres and the battery allow at the step's mean speed."""
+            v_avg = max(0.5 * (self.v + v1), 1e-3)
+            force = float(envelope_wheel_force(v_avg, veh, veh.peak_power_W))
+            if opts.traction_limit == "on":
+                force = min(force, float(phases.land_envelope(v_avg, veh, grade_rad, opts)))
+            battery_max = self.discharge_limit_W() + (generator.best_power_W(veh) if self.engine_on else 0.0)
+            return min(force, battery_max * eta_m * eta_d / v_avg)
+
+        v1 = v_target
+        force, f = wheel_force(v1)
+        if force > available(v1):  # as hard as it can: the largest v1 whose need equals what is available
+            lo, hi = 0.0, v_target
+            if wheel_force(lo)[0] > available(lo):
+                v1 = 0.0
+            else:
+                v1 = brentq(lambda x: wheel_force(x)[0] - available(x), lo, hi, xtol=1e-10)
+            force, f = wheel_force(v1)
+        v_avg = 0.5 * (self.v + v1)
+        p_wheel = force * v_avg
+        lg = self.ledger
+        lg.rolling_J += float(f["F_f"]) * v_avg * dt
+        lg.aero_J += float(f["F_w"]) * v_avg * dt
+        lg.grade_J += float(f["F_i"]) * v_avg * dt
+        lg.kinetic_J += 0.5 * m_eff * (v1 * v1 - self.v * self.v)
+        if p_wheel >= 0.0:
+            p_shaft = p_wheel / eta_d
+            p_el = p_shaft / eta_m
+        else:  # braking: regenerate what the motor envelope and the battery's charge limit take, brake the rest
+            regen_wheel = max(p_wheel, -float(envelope_wheel_force(max(v_avg, 1e-3), veh, veh.peak_power_W)) * v_avg)
+            regen_wheel = max(regen_wheel, -self.charge_limit_W() / (eta_d * eta_m))
+            lg.brakes_J += (regen_wheel - p_wheel) * dt
+            p_shaft = regen_wheel * eta_d
+            p_el = p_shaft * eta_m
+            p_wheel = regen_wheel
+        lg.driveline_loss_J += abs(p_shaft - p_wheel) * dt
+        lg.motor_loss_J += abs(p_el - p_shaft) * dt
+        short = v_target - v1
+        if short > 1e-9:
+            lg.time_short_s += dt
+        lg.distance_short_m += max(short, 0.0) * dt
+        lg.distance_m += v_avg * dt
+        self._electrical(p_el, dt)
+        self.v = v1
+        self.t += dt
+        self.ledger.record(v=v1, v_target=v_target)
+
+    def water_step(self, speed: float, dt: float) -> None:
+        """Cruise one step in calm water at a constant speed (m/s): the propeller speed whose net thrust is the
+        hull's resistance, its torque and so the shaft power."""
+        veh, opts = self.veh, self.options
+        r_t = float(phases.water_forces(speed, 0.0, veh, opts)["R_T"])
+        share = float(phases.water_immersion(veh, opts))
+        n = brentq(lambda x: share * float(propeller.open_water_thrust(x, speed, veh)) - r_t, 1e-6, 1e3, xtol=1e-12)
+        gw = veh.propeller_gear_ratio
+        torque = float(propeller.torque_from_speed(n, speed, veh)) / (veh.driveline_efficiency * gw)
+        p_shaft = torque * 2.0 * math.pi * gw * n
+        if p_shaft > veh.peak_power_W * (1 + 1e-9) or torque > veh.max_torque_nm * (1 + 1e-9):
+            raise InputError(f"water speed {3.6 * speed:g} km/h needs {p_shaft / 1e3:.2f} kW and {torque:.1f} N*m: "
+                             f"beyond the motor ({veh.peak_power_kw:g} kW, {veh.max_torque_nm:g} N*m)")
+        p_prop = p_shaft * veh.driveline_efficiency
+        lg = self.ledger
+        lg.hull_J += r_t * speed * dt
+        lg.propeller_loss_J += (p_prop - r_t * speed) * dt
+        lg.driveline_loss_J += (p_shaft - p_prop) * dt
+        p_el = p_shaft / veh.motor_efficiency
+        lg.motor_loss_J += (p_el - p_shaft) * dt
+        lg.distance_m += speed * dt
+        self._electrical(p_el, dt)
+        self.t += dt
+        self.ledger.record(v=speed, v_target=speed)
+
+    def idle_step(self, dt: float) -> None:
+        """Stand still for a step (the generator may run and charge)."""
+        self._electrical(0.0, dt)
+        self.t += dt
+        self.ledger.record(v=0.0, v_target=0.0)
+
+    # --- segments -----------------------------------------------------------------------------------
+    def drive_cycle(self, t: np.ndarray, v: np.ndarray) -> None:
+        """Follow a speed trace (s, m/s) on a level road."""
+        for i in range(1, t.size):
+            self.land_step(float(v[i]), float(t[i] - t[i - 1]))
+
+    def cross_water(self, distance_m: float, speed: float, dt: float = 1.0) -> None:
+        """A crossing of ``distance_m`` at a constant ``speed`` (m/s) in steps of ``dt`` (the last one shorter)."""
+        remaining = distance_m
+        while remaining > 1e-9:
+            step = min(dt, remaining / speed)
+            self.water_step(speed, step)
+            remaining -= speed * step
+
+
+# --- missions --------------------------------------------------------------------------------------
+SEGMENT_KEYS = {"cycle": ({"cycle"}, {"repeats"}), "water": ({"distance_km", "speed_kmh"}, set()),
+                "idle": ({"duration_s"}, set())}
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A validated mission: segments in order, repeated."""
+
+    name: str
+    description: str
+    source: str
+    vehicle_path: str | None
+    model: str
+    ems: str
+    repeats: int
+    segments: tuple[dict[str, Any], ...]
+
+
+def load_mission(name_or_path: str) -> Mission:
+    """Load a mission TOML (``kind = "mission"``) by name or path; one-line errors naming the field."""
+    from .physics.options import model_options
+    from .problems import read_problem_file
+
+    path, data, where = read_problem_file(name_or_path, "mission", {"kind", "name", "description", "vehicle",
+                                                                     "model", "ems", "repeats", "segments"})
+    model = str(data.get("model", "consistent"))
+    model_options(model)
+    ems = data.get("ems", "thermostat")
+    if ems not in EMS:
+        raise InputError(f"{where}: ems = {ems!r}: allowed {', '.join(EMS)}")
+    repeats = data.get("repeats", 1)
+    if isinstance(repeats, bool) or not isinstance(repeats, int) or not 1 <= repeats <= 1000:
+        raise InputError(f"{where}: repeats = {repeats!r}: allowed an integer 1 to 1000")
+    segs = data.get("segments", [])
+    if not isinstance(segs, list) or not segs:
+        raise InputError(f"{where}: [[segments]] must list at least one segment")
+    out = []
+    for i, seg in enumerate(segs):
+        kind = seg.get("kind") if isinstance(seg, dict) else None
+        if kind not in SEGMENT_KEYS:
+            raise InputError(f"{where}: segment {i + 1}: kind = {kind!r}: allowed {', '.join(SEGMENT_KEYS)}")
+        need, optional = SEGMENT_KEYS[kind]
+        extra = set(seg) - need - optional - {"kind"}
+        if extra or not need <= set(seg):
+            raise InputError(f"{where}: segment {i + 1} ({kind}) needs {', '.join(sorted(need))}"
+                             + (f" (optional: {', '.join(sorted(optional))})" if optional else "")
+                             + (f"; unknown {', '.join(sorted(extra))}" if extra else ""))
+        for key, lo, hi in (("distance_km", 0.001, 1000.0), ("speed_kmh", 0.1, 30.0), ("duration_s", 0.0, 1e6)):
+            if key in seg and (isinstance(seg[key], bool) or not isinstance(seg[key], int | float)
+                               or not lo <= seg[key] <= hi):
+                raise InputError(f"{where}: segment {i + 1}: {key} = {seg[key]!r}: allowed {lo:g} to {hi:g}")
+        if kind == "cycle":
+            cyc = str(seg["cycle"])
+            if cyc not in CYCLES and not cyc.endswith(".csv"):
+                raise InputError(f"{where}: segment {i + 1}: cycle = {cyc!r}: allowed {', '.join(CYCLES)} or a CSV")
+            seg = {**seg, "cycle": cyc if cyc in CYCLES else str((path.parent / cyc).resolve())}
+            load_cycle(seg["cycle"])
+        out.append(dict(seg))
+    vehicle = data.get("vehicle", "paper")
+    return Mission(name=str(data.get("name", path.stem)), description=str(data.get("description", "")), source=where,
+                   vehicle_path=None if vehicle == "paper" else str((path.parent / str(vehicle)).resolve()),
+                   model=model, ems=str(ems), repeats=int(repeats), segments=tuple(out))
+
+
+def run_mission(mission: Mission, vehicle: Vehicle, options: ModelOptions, ems: str | None = None) -> Powertrain:
+    """Simulate a mission; returns the powertrain (its ``ledger`` holds the energies and the time history)."""
+    pt = Powertrain(vehicle, options, ems or mission.ems)
+    for _ in range(mission.repeats):
+        for seg in mission.segments:
+            if seg["kind"] == "cycle":
+                t, v = load_cycle(seg["cycle"])
+                for _ in range(int(seg.get("repeats", 1))):
+                    pt.drive_cycle(t, v)
+            elif seg["kind"] == "water":
+                pt.cross_water(float(seg["distance_km"]) * 1e3, float(seg["speed_kmh"]) / 3.6)
+            else:
+                remaining = float(seg["duration_s"])
+                while remaining > 1e-9:
+                    step = min(1.0, remaining)
+                    pt.idle_step(step)
+                    remaining -= step
+    return pt
+
+
+def mission_summary(pt: Powertrain) -> dict[str, Any]:
+    """The numbers of ``mission.json``: energies (J), fuel, range, engine use, SOC, trace miss."""
+    lg, veh = pt.ledger, pt.veh
+    soc = np.asarray(lg.series.get("soc", [pt.soc]))
+    e_cap = veh.battery_capacity_kwh * 3.6e6
+    usable = (veh.soc_max - veh.soc_min) * e_cap
+    tank = veh.fuel_tank_l * veh.fuel_density_kg_l * veh.fuel_lhv_mj_kg * 1e6 * generator.efficiency(
+        generator.best_power_W(veh), veh)
+    drawn = lg.generator_J + lg.battery_chemical_J
+    per_m = drawn / lg.distance_m if lg.distance_m > 0 else math.inf
+    return {"fuel_kg": lg.fuel_kg, "fuel_l": lg.fuel_kg / veh.fuel_density_kg_l, "fuel_J": lg.fuel_J,
+            "generator_J": lg.generator_J, "battery_energy_J": lg.battery_chemical_J,
+            "traction_energy_J": lg.traction_J, "losses_J": lg.losses_J,
+            "energy_balance_rel_error": lg.balance_rel_error(), "distance_km": lg.distance_m / 1e3,
+            "range_km": (usable + tank) / per_m / 1e3 if math.isfinite(per_m) and per_m > 0 else None,
+            "range_battery_km": usable / per_m / 1e3 if math.isfinite(per_m) and per_m > 0 else None,
+            "engine_on_s": lg.engine_on_s, "engine_starts": lg.engine_starts, "soc_min": float(soc.min()),
+            "soc_max": float(soc.max()), "soc_final": pt.soc, "duration_s": pt.t,
+            "trace_miss": {"time_s": lg.time_short_s, "distance_m": lg.distance_short_m}}

@@ -1,0 +1,64 @@
+"""What a mission writes: ``mission.json``, ``timeseries.csv`` and figures (km/h and kW here only)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .hybrid import Mission, Powertrain, mission_summary
+from .solution_report import _num
+
+
+def write_mission(pt: Powertrain, mission: Mission, model: str, out: Path) -> list[Path]:
+    """``mission.json`` (the summary, the EMS, the mission and the vehicle) and ``timeseries.csv``."""
+    out.mkdir(parents=True, exist_ok=True)
+    from . import __version__
+
+    data: dict[str, Any] = {**mission_summary(pt), "ems": pt.ems, "model": model,
+                            "mission": {"name": mission.name, "source": mission.source, "repeats": mission.repeats,
+                                        "segments": list(mission.segments)},
+                            "vehicle": pt.veh.as_sections(), "hepsopt": __version__}
+    jpath = out / "mission.json"
+    jpath.write_text(json.dumps(data, indent=1, default=_num))
+    cpath = out / "timeseries.csv"
+    series = pt.ledger.series
+    names = ["t", "v", "v_target", "soc", "P_motor", "P_battery", "P_generator", "engine_on"]
+    with cpath.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["t_s", "v_m_s", "v_target_m_s", "soc", "P_motor_W", "P_battery_W", "P_generator_W", "engine_on"])
+        for row in zip(*[series[n] for n in names], strict=True):
+            w.writerow([f"{x:.9g}" for x in row])
+    return [jpath, cpath]
+
+
+def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
+    """Speed and SOC against time with the engine's on-bands, and the power flows."""
+    from .plots import _save, plt
+
+    s = {k: np.asarray(v) for k, v in pt.ledger.series.items()}
+    t = s["t"]
+    fig, (a1, a2, a3) = plt.subplots(3, 1, figsize=(11, 8), sharex=True)
+    a1.plot(t, 3.6 * s["v_target"], color="0.6", lw=0.8, label="trace")
+    a1.plot(t, 3.6 * s["v"], lw=1.0, label="vehicle")
+    a2.plot(t, s["soc"], color="tab:green", label="SOC")
+    for ax in (a1, a2, a3):
+        on = s["engine_on"] > 0.5
+        ax.fill_between(t, 0, 1, where=on, transform=ax.get_xaxis_transform(), color="tab:orange", alpha=0.15,
+                        label="engine on" if ax is a1 else None)
+    veh = pt.veh
+    for level, name in ((veh.thermostat_soc_low, "low threshold"), (veh.thermostat_soc_high, "high threshold")):
+        a2.axhline(level, color="k", ls=":", lw=0.8, label=name)
+    a3.plot(t, s["P_motor"] / 1e3, lw=0.8, label="motor (electric)")
+    a3.plot(t, s["P_generator"] / 1e3, lw=1.0, label="generator")
+    a3.plot(t, s["P_battery"] / 1e3, lw=0.8, label="battery (+ drawn)")
+    a1.set(ylabel="speed (km/h)", title=f"{mission.name}, {pt.ems} EMS")
+    a2.set(ylabel="state of charge")
+    a3.set(xlabel="t (s)", ylabel="power (kW)")
+    for ax in (a1, a2, a3):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    return [_save(fig, out / "mission.png")]

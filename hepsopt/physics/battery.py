@@ -1,0 +1,47 @@
+"""Battery: open-circuit voltage against SOC, internal resistance, power limits (an R-int model).
+
+Floats or CasADi symbols; SI units inside (W, V, A, J, s), kWh only in the vehicle's field names.
+The open-circuit voltage is linear in the state of charge between ``battery_ocv_empty_v`` and
+``battery_ocv_full_v``; the terminal power is ``P = V_oc I - R I^2`` (``I > 0`` discharging), so the
+pack delivers at most ``V_oc^2 / (4 R)``; the charge capacity is the energy capacity at the mean
+open-circuit voltage. Validity: the linear OCV holds for NMC between about 10 and 95 % SOC; R is
+taken constant (it rises at low SOC and low temperature).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+def open_circuit_voltage(soc: Any, vehicle: Any) -> Any:
+    """Open-circuit voltage (V) at a state of charge (0-1)."""
+    return vehicle.battery_ocv_empty_v + (vehicle.battery_ocv_full_v - vehicle.battery_ocv_empty_v) * soc
+
+
+def charge_capacity_C(vehicle: Any) -> Any:  # noqa: N802
+    """Charge capacity (C): the energy capacity at the mean open-circuit voltage."""
+    mean_v = 0.5 * (vehicle.battery_ocv_empty_v + vehicle.battery_ocv_full_v)
+    return vehicle.battery_capacity_kwh * 3.6e6 / mean_v
+
+
+def current_for_power(terminal_power_W: float, soc: float, vehicle: Any) -> float:  # noqa: N803
+    """Current (A, > 0 discharging) that delivers a terminal power (W, > 0 drawn, < 0 charged): the smaller
+    root of R I^2 - V_oc I + P = 0. Raises ValueError beyond the largest power V_oc^2 / (4 R)."""
+    ocv = float(open_circuit_voltage(soc, vehicle))
+    r = float(vehicle.battery_resistance_ohm)
+    disc = ocv * ocv - 4.0 * r * terminal_power_W
+    if disc < 0.0:
+        raise ValueError(f"terminal power {terminal_power_W:.0f} W is beyond the pack's {ocv * ocv / (4 * r):.0f} W")
+    return (ocv - math.sqrt(disc)) / (2.0 * r)
+
+
+def step(terminal_power_W: float, soc: float, dt_s: float, vehicle: Any) -> tuple[float, float, float]:  # noqa: N803
+    """One step of ``dt_s`` at a terminal power: (new SOC, chemical energy drawn J = V_oc I dt, loss J = R I^2
+    dt), with V_oc at the step's start (first order in the step; the energies then balance exactly:
+    chemical = terminal x dt + loss)."""
+    i = current_for_power(terminal_power_W, soc, vehicle)
+    ocv = float(open_circuit_voltage(soc, vehicle))
+    loss = float(vehicle.battery_resistance_ohm) * i * i * dt_s
+    new_soc = soc - i * dt_s / float(charge_capacity_C(vehicle))
+    return new_soc, ocv * i * dt_s, loss

@@ -1,0 +1,37 @@
+"""Engine-generator: electrical power against fuel, a BSFC curve around its best point.
+
+``BSFC(P) = BSFC_best (1 + k (P / P_rated - x_best)^2)`` in g/kWh of electrical energy (the generator's
+efficiency folded in), so the fuel rate is ``BSFC P / 3.6e9`` kg/s and the efficiency from fuel to
+electricity ``3.6e9 / (BSFC LHV)``. Floats; SI inside (W, kg/s, J). Validity: a quadratic BSFC around the
+best point holds from about 20 % of the rating to the rating; below, a real engine's BSFC rises faster.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+#: the range of the load share P / P_rated the quadratic BSFC is valid in
+LOAD_RANGE = (0.2, 1.0)
+
+
+def bsfc_g_kwh(power_W: float, vehicle: Any) -> float:  # noqa: N803
+    """Brake-specific fuel consumption (g per electrical kWh) at an electrical power (W)."""
+    x = power_W / (vehicle.generator_power_kw * 1e3) - vehicle.generator_best_power_fraction
+    return vehicle.generator_best_bsfc_g_kwh * (1.0 + vehicle.generator_bsfc_curvature * x * x)
+
+
+def fuel_rate_kg_s(power_W: float, vehicle: Any) -> float:  # noqa: N803
+    """Fuel mass flow (kg/s) at an electrical power (W); 0 when off (power 0)."""
+    if power_W <= 0.0:
+        return 0.0
+    return bsfc_g_kwh(power_W, vehicle) * power_W / 3.6e9
+
+
+def efficiency(power_W: float, vehicle: Any) -> float:  # noqa: N803
+    """Fuel-to-electricity efficiency at an electrical power (W)."""
+    return 3.6e9 / (bsfc_g_kwh(power_W, vehicle) * vehicle.fuel_lhv_mj_kg * 1e6)
+
+
+def best_power_W(vehicle: Any) -> float:  # noqa: N802
+    """The electrical power of the best BSFC (W): where the thermostat runs the engine."""
+    return vehicle.generator_best_power_fraction * vehicle.generator_power_kw * 1e3

@@ -1,0 +1,124 @@
+"""The series-hybrid powertrain: battery, engine-generator, energy management and missions."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from hepsopt import phases
+from hepsopt.hybrid import Powertrain, load_mission, mission_summary, run_mission
+from hepsopt.physics import battery, generator
+from hepsopt.physics.options import model_options
+from hepsopt.vehicle import load_vehicle
+
+CONSISTENT = model_options("consistent")
+
+
+def test_battery_current_and_step_energies():
+    """The current solves P = V_oc I - R I^2 (the smaller root), and a step's chemical energy is the terminal
+    energy plus R I^2 dt, charging and discharging."""
+    veh = load_vehicle()
+    for p in (5000.0, -3000.0):
+        i = battery.current_for_power(p, 0.6, veh)
+        ocv = 85.8 + (107.9 - 85.8) * 0.6
+        assert ocv * i - veh.battery_resistance_ohm * i * i == pytest.approx(p, rel=1e-12)
+        soc, chem, loss = battery.step(p, 0.6, 2.0, veh)
+        assert chem == pytest.approx(p * 2.0 + loss, rel=1e-12)
+        assert soc == pytest.approx(0.6 - i * 2.0 / (10.0 * 3.6e6 / (0.5 * (85.8 + 107.9))), rel=1e-12)
+    with pytest.raises(ValueError, match="beyond the pack"):
+        battery.current_for_power(1e6, 0.5, veh)
+
+
+def test_generator_efficiency_at_its_best_point_is_the_hand_value():
+    """290 g/kWh of electricity from 43 MJ/kg petrol: 3.6 MJ / (0.29 kg x 43 MJ/kg) = 28.9 %; 25 % more fuel
+    per kWh at 30 % load (k = 1)."""
+    veh = load_vehicle()
+    best = generator.best_power_W(veh)
+    assert best == pytest.approx(4000.0)
+    assert generator.efficiency(best, veh) == pytest.approx(3.6 / (0.29 * 43.0), rel=1e-12)
+    assert generator.bsfc_g_kwh(0.3 * 5000.0, veh) == pytest.approx(290.0 * 1.25, rel=1e-12)
+    assert generator.fuel_rate_kg_s(best, veh) == pytest.approx(0.29 * 4.0 / 3600.0, rel=1e-12)
+
+
+def test_thermostat_switches_at_its_thresholds_and_keeps_the_window():
+    """A long crossing from just above the low threshold: the engine starts on the step after the SOC first
+    falls to 0.30, runs at its best point, stops on the step after the SOC reaches 0.70, and the SOC never
+    leaves [soc_min, soc_max]."""
+    veh = load_vehicle(overrides={"soc_initial": 0.305})
+    pt = Powertrain(veh, CONSISTENT, "thermostat")
+    pt.cross_water(40_000.0, 6.0 / 3.6)
+    s = {k: np.asarray(v) for k, v in pt.ledger.series.items()}
+    on = s["engine_on"] > 0.5
+    first = int(np.argmax(on))
+    assert s["soc"][first - 1] <= 0.30 < s["soc"][first - 2]
+    assert np.all(s["P_generator"][on] == pytest.approx(4000.0))
+    off = first + int(np.argmax(~on[first:]))
+    assert off > first and s["soc"][off - 1] >= 0.70 > s["soc"][off - 2]
+    assert pt.ledger.engine_starts >= 1
+    assert s["soc"].min() >= veh.soc_min and s["soc"].max() <= veh.soc_max
+
+
+@pytest.mark.parametrize("ems", ["thermostat", "follower"])
+def test_energy_balance_closes_and_the_soc_stays_in_its_window(ems):
+    """Fuel x generator efficiency + battery chemical energy = kinetic + road and hull loads + every loss, to
+    1e-9 of the total, on the lake tour from a low charge (the engine runs), with each EMS."""
+    mission = load_mission("lake_tour")
+    veh = load_vehicle(overrides={"soc_initial": 0.32})
+    pt = run_mission(mission, veh, CONSISTENT, ems)
+    m = mission_summary(pt)
+    assert m["energy_balance_rel_error"] < 1e-9
+    assert m["fuel_kg"] > 0.0 and m["engine_starts"] >= 1
+    assert veh.soc_min <= m["soc_min"] and m["soc_max"] <= veh.soc_max
+    lg = pt.ledger
+    # the road loads against the physics directly: the rolling resistance on a level road is f m g per metre
+    land_m = lg.distance_m - 4 * 2000.0
+    assert lg.rolling_J == pytest.approx(veh.rolling_coefficient * veh.weight_N * land_m, rel=1e-9)
+
+
+def test_range_at_constant_speed_is_the_hand_value(tmp_path):
+    """Battery only, at a constant 40 km/h on a level road: the consumption per metre is the road load over
+    the driveline and motor efficiencies plus R I^2 / v, with I from V_oc(SOC) I - R I^2 = P (at the mean
+    SOC); the simulated SOC after 10 km against the same ODE integrated by another method (scipy)."""
+    veh = load_vehicle(overrides={"thermostat_soc_low": 0.15, "soc_min": 0.15, "soc_initial": 0.9})
+    v = 40.0 / 3.6
+    t = np.arange(0.0, 911.0)  # 910 s at 40 km/h: 10.1 km
+    pt = Powertrain(veh, CONSISTENT, "thermostat")
+    pt.v = v  # already at speed
+    pt.drive_cycle(t, np.full(t.size, v))
+    f = phases.land_forces(v, 0.0, veh, 0.0, CONSISTENT)
+    power = float(f["F_f"] + f["F_w"]) * v / (veh.driveline_efficiency * veh.motor_efficiency)
+    q = battery.charge_capacity_C(veh)
+    ode = solve_ivp(lambda _t, y: [-battery.current_for_power(power, y[0], veh) / q], (0.0, t[-1]), [0.9],
+                    rtol=1e-11, atol=1e-13)
+    assert pt.soc == pytest.approx(ode.y[0, -1], abs=2e-6)  # the simulator's explicit 1 s steps
+    m = mission_summary(pt)
+    i_mid = battery.current_for_power(power, 0.5 * (0.9 + pt.soc), veh)
+    per_m = (power + veh.battery_resistance_ohm * i_mid**2) / v
+    usable = (veh.soc_max - veh.soc_min) * veh.battery_capacity_kwh * 3.6e6
+    assert m["range_battery_km"] == pytest.approx(usable / per_m / 1e3, rel=1e-4)
+    assert m["trace_miss"]["time_s"] == 0.0
+
+
+def test_mission_cli_writes_its_report_for_each_ems(tmp_path):
+    for ems in ("thermostat", "follower"):
+        out = tmp_path / ems
+        proc = subprocess.run([sys.executable, "-m", "hepsopt", "mission", "lake_tour", "--ems", ems, "--out",
+                               str(out)], capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        data = json.loads((out / "mission.json").read_text())
+        for key in ("fuel_kg", "fuel_J", "battery_energy_J", "traction_energy_J", "losses_J",
+                    "energy_balance_rel_error", "range_km", "engine_on_s", "engine_starts", "soc_min", "soc_max",
+                    "trace_miss"):
+            assert key in data
+        assert data["energy_balance_rel_error"] < 1e-9 and data["ems"] == ems
+        assert (out / "timeseries.csv").stat().st_size > 1000 and (out / "mission.png").stat().st_size > 10_000
+    bad = tmp_path / "bad.toml"
+    bad.write_text('kind = "mission"\n[[segments]]\nkind = "water"\ndistance_km = 2.0\nspeed_kmh = 90.0\n')
+    proc = subprocess.run([sys.executable, "-m", "hepsopt", "mission", str(bad)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "speed_kmh = 90.0: allowed 0.1 to 30" in proc.stderr
+    assert "Traceback" not in proc.stderr
