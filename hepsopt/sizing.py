@@ -317,12 +317,14 @@ class Sizer:
                     if z is not tried[0]:
                         z_used = tried[1]
                     break
-                except (InfeasibleError, SolverError) as exc:
+                except (InfeasibleError, SolverError, InputError) as exc:
                     last = exc
             else:
+                if isinstance(last, InputError):
+                    raise last
                 up = ", ".join(f"{n} = {u:g}" for n, u in zip(self.names, self.design.upper, strict=True))
                 raise InfeasibleError(f"infeasible: requirement '{req.name}' fails even at the most capable design "
-                                      f"within the bounds ({up}): {last}")
+                                      f"within the bounds ({up}): {str(last).removeprefix('infeasible: ')}")
         return z_used, results
 
     def build(self, transient: list[Requirement], results: list[SolveResult], relaxed: tuple[str, ...] = ()
@@ -365,7 +367,13 @@ class Sizer:
         timing: dict[str, float] = {}
         t0 = time.perf_counter()
         transient = [r for r in self.spec.requirements if r.kind == "transient"]
-        z0, results = self._guess(transient)
+        try:
+            z0, results = self._guess(transient)
+        except InfeasibleError as exc:
+            timing["total_s"] = time.perf_counter() - t0
+            return SizingResult(status="infeasible", objective=float("nan"), objective_name=self.spec.objective,
+                                design={}, requirements=[], verification={}, timing=timing, iterations=0,
+                                diagnosis=str(exc))
         timing["guess_s"] = time.perf_counter() - t0
         say(f"start design solved ({len(transient)} transient requirements) in {timing['guess_s']:.1f} s")
         build_s = solve_s = resolve_s = 0.0

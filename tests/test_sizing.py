@@ -172,6 +172,26 @@ def test_impossible_requirements_are_infeasible_and_the_conflict_is_named(tmp_pa
     assert "without 'road_top_speed'" in data["diagnosis"] and "km/h" in data["diagnosis"]
 
 
+def test_a_requirement_no_design_can_meet_is_named_with_the_stall(tmp_path):
+    """25 deg with at most 30 N*m through the packaged 8:1: even the most capable design stalls; exit 3, the
+    requirement and the binding limit named, sizing.json written."""
+    path = _write(tmp_path / "steep.toml", """kind = "sizing"
+[design.max_torque_nm]
+lower = 20.0
+upper = 30.0
+[[requirements]]
+name = "steep"
+kind = "transient"
+problem = "paper_transition"
+parameters = { slipway_angle_deg = 25.0 }
+""")
+    proc = _cli("size", str(path), "--out", str(tmp_path / "out"), "--no-grid")
+    assert proc.returncode == 3 and "Traceback" not in proc.stderr
+    assert "requirement 'steep' fails even at the most capable design" in proc.stderr
+    assert "max_torque_nm = 30" in proc.stderr and "motor torque" in proc.stderr
+    assert json.loads((tmp_path / "out" / "sizing.json").read_text())["status"] == "infeasible"
+
+
 @pytest.mark.parametrize("edit, message", [
     ("[design.magic_kw]\nlower = 1.0\nupper = 2.0\n", "unknown design variable 'magic_kw'"),
     ("[design.max_torque_nm]\nlower = 50.0\nupper = 50.0\n", "[design.max_torque_nm] lower = 50, upper = 50"),
