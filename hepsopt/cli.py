@@ -216,7 +216,7 @@ def cmd_mission(args: argparse.Namespace) -> int:
     rng = f"{m['range_km']:.0f} km" if m["range_km"] is not None else "n/a"
     print(f"range on a full charge and one tank at this mission's consumption: {rng}; trace missed for "
           f"{m['trace_miss']['time_s']:.0f} s, {m['trace_miss']['distance_m']:.1f} m short")
-    print(f"wrote {out}/mission.json, timeseries.csv and mission.png")
+    print(f"wrote {out}/mission.json, timeseries.csv, mission.png, energy_split.png and fuel_map.png")
     return 0
 
 

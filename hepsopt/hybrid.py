@@ -153,11 +153,21 @@ class Powertrain:
             elif self.engine_on and self.soc >= veh.thermostat_soc_high and running >= veh.generator_min_on_s:
                 self.engine_on = False
             rated = veh.generator_power_kw * 1e3
-            power = min(max(demand_W + 0.1 * rated, 0.2 * rated), rated) if self.engine_on else 0.0
+            least = generator.LOAD_RANGE[0] * rated
+            power = min(max(demand_W + 0.1 * rated, least), rated) if self.engine_on else 0.0
         if self.engine_on and not was_on:
             self.on_since = self.t
             self.ledger.engine_starts += 1
         return power
+
+    def running_output_W(self) -> float:  # noqa: N802
+        """What the generator gives while braking if it is running (W): the thermostat's best point, the
+        follower's least load; 0 when off."""
+        if not self.engine_on:
+            return 0.0
+        if self.ems == "thermostat":
+            return generator.best_power_W(self.veh)
+        return generator.LOAD_RANGE[0] * self.veh.generator_power_kw * 1e3
 
     def charge_limit_W(self) -> float:  # noqa: N802
         """The terminal power the battery may take (W): its charge limit, none at the top of its window."""
@@ -178,8 +188,10 @@ class Powertrain:
         veh = self.veh
         p_gen = self.generator_power(motor_electric_W)
         charge_max = self.charge_limit_W()
-        if motor_electric_W - p_gen < -charge_max:  # the battery cannot take it all: the generator gives less
-            p_gen = max(0.0, motor_electric_W + charge_max)
+        if p_gen > 0.0 and motor_electric_W - p_gen < -charge_max:
+            # the battery cannot take it all: the generator gives less, but never below its least load (the
+            # braking has left room for that, see land_step)
+            p_gen = max(motor_electric_W + charge_max, generator.LOAD_RANGE[0] * veh.generator_power_kw * 1e3)
         fuel = generator.fuel_rate_kg_s(p_gen, veh) * dt
         self.ledger.fuel_kg += fuel
         self.ledger.fuel_J += fuel * veh.fuel_lhv_mj_kg * 1e6
@@ -231,7 +243,8 @@ class Powertrain:
             p_el = p_shaft / eta_m
         else:  # braking: regenerate what the motor envelope and the battery's charge limit take, brake the rest
             regen_wheel = max(p_wheel, -float(envelope_wheel_force(max(v_avg, 1e-3), veh, veh.peak_power_W)) * v_avg)
-            regen_wheel = max(regen_wheel, -self.charge_limit_W() / (eta_d * eta_m))
+            room = max(self.charge_limit_W() - self.running_output_W(), 0.0)  # the generator's output goes in too
+            regen_wheel = max(regen_wheel, -room / (eta_d * eta_m))
             lg.brakes_J += (regen_wheel - p_wheel) * dt
             p_shaft = regen_wheel * eta_d
             p_el = p_shaft * eta_m

@@ -61,4 +61,38 @@ def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     for ax in (a1, a2, a3):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
-    return [_save(fig, out / "mission.png")]
+    paths = [_save(fig, out / "mission.png")]
+
+    # the energy split: where the energy came from and where it went (MJ)
+    lg = pt.ledger
+    fig, (b1, b2) = plt.subplots(1, 2, figsize=(11, 4.4), gridspec_kw={"width_ratios": [1, 2]})
+    b1.bar(["fuel", "battery"], [lg.fuel_J / 1e6, lg.battery_chemical_J / 1e6], color=["tab:orange", "tab:green"])
+    b1.set(ylabel="MJ", title="supplied (fuel: chemical)")
+    uses = {"kinetic": lg.kinetic_J, "rolling": lg.rolling_J, "aero": lg.aero_J, "grade": lg.grade_J,
+            "hull": lg.hull_J, **lg.losses_J}
+    b2.bar(list(uses), [u / 1e6 for u in uses.values()],
+           color=["tab:blue"] * 5 + ["tab:red"] * (len(uses) - 5))
+    b2.set(ylabel="MJ", title="used: motion (blue) and losses (red); balance closes to "
+           f"{lg.balance_rel_error():.1e}")
+    b2.tick_params(axis="x", labelrotation=30)
+    for ax in (b1, b2):
+        ax.grid(alpha=0.3, axis="y")
+    paths.append(_save(fig, out / "energy_split.png"))
+
+    # the engine's operating points on its fuel map
+    from .physics import generator
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.4))
+    rated = veh.generator_power_kw * 1e3
+    p = np.linspace(0.2 * rated, rated, 100)
+    ax.plot(p / 1e3, [generator.bsfc_g_kwh(x, veh) for x in p], color="k", label="BSFC (valid 20-100 %)")
+    run = s["P_generator"][s["P_generator"] > 0]
+    if run.size:
+        pts, counts = np.unique(np.round(run, 3), return_counts=True)
+        ax.scatter(pts / 1e3, [generator.bsfc_g_kwh(x, veh) for x in pts], s=10 + 200 * counts / counts.max(),
+                   color="tab:orange", zorder=3, label="operating points (size: time)")
+    ax.set(xlabel="electrical power (kW)", ylabel="g/kWh", title=f"engine-generator, {pt.ems} EMS")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    paths.append(_save(fig, out / "fuel_map.png"))
+    return paths

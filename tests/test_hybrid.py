@@ -75,6 +75,11 @@ def test_energy_balance_closes_and_the_soc_stays_in_its_window(ems):
     assert m["fuel_kg"] > 0.0 and m["engine_starts"] >= 1
     assert veh.soc_min <= m["soc_min"] and m["soc_max"] <= veh.soc_max
     lg = pt.ledger
+    # the generator is off or within its BSFC model's load range (20-100 %): braking leaves room for it
+    gen = np.asarray(lg.series["P_generator"]) / (veh.generator_power_kw * 1e3)
+    assert np.all((gen == 0.0) | ((gen >= 0.2 - 1e-12) & (gen <= 1.0 + 1e-12)))
+    # and the battery never takes more than its charge limit
+    assert np.min(lg.series["P_battery"]) >= -veh.battery_charge_power_kw * 1e3 * (1 + 1e-9)
     # the road loads against the physics directly: the rolling resistance on a level road is f m g per metre
     land_m = lg.distance_m - 4 * 2000.0
     assert lg.rolling_J == pytest.approx(veh.rolling_coefficient * veh.weight_N * land_m, rel=1e-9)
