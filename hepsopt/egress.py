@@ -320,12 +320,8 @@ class EgressSolver:
         run = None
         if guess is not None:
             # scaled from the guess: its phases' durations and largest states
-            self._scales = [(ph.duration, np.abs(ph.x).max(axis=1)) for ph in guess.phases]
-            self._objective_scale = guess.final_time if problem.objective == "time" else max(
-                float(guess.phases[-1].x[2, -1]), 1.0)
-            if self.transcription is not None:
-                self.transcription = self.transcription.with_scales(
-                    [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+            self._set_scales([(ph.duration, np.abs(ph.x).max(axis=1)) for ph in guess.phases],
+                             guess.final_time if problem.objective == "time" else float(guess.phases[-1].x[2, -1]))
         elif envelope or start is None or self.transcription is None:
             run = self.envelope(p)
             if run.stalled:
@@ -348,15 +344,11 @@ class EgressSolver:
         if run is not None:
             # scaled from this point's envelope run, every time: the scales are NLP parameters, so a kept
             # NLP solves this point as a fresh one would, whatever it was built at
-            self._scales = []
-            for traj in run.trajectories:
-                mag = np.array([np.abs(traj.states[n]).max() for n in self.states])
-                self._scales.append((float(traj.t[-1] - traj.t[0]), mag))
-            self._objective_scale = run.final_time_s if problem.objective == "time" else max(
-                float(run.trajectories[-1].states["E_batt"][-1]), 1.0)
-            if self.transcription is not None:
-                self.transcription = self.transcription.with_scales(
-                    [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+            self._set_scales([(float(traj.t[-1] - traj.t[0]),
+                               np.array([np.abs(traj.states[n]).max() for n in self.states]))
+                              for traj in run.trajectories],
+                             run.final_time_s if problem.objective == "time"
+                             else float(run.trajectories[-1].states["E_batt"][-1]))
         if self.transcription is None:
             degree = int(problem.mesh["degree"])
             timing["build_s"] += self._build([Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]])
@@ -417,6 +409,15 @@ class EgressSolver:
                               "base_transcription": self.transcription, "solver": self})
         self._last = result
         return result
+
+    def _set_scales(self, scales: list[tuple[float, np.ndarray]], objective: float) -> None:
+        """The phases' (duration, state magnitudes) and the objective's magnitude (a time, or an energy
+        floored at 1 J) a solve starts from, applied to the kept NLP (its scales are NLP parameters)."""
+        self._scales = scales
+        self._objective_scale = objective if self.problem.objective == "time" else max(objective, 1.0)
+        if self.transcription is not None:
+            self.transcription = self.transcription.with_scales(
+                [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
 
     def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
                      timing: dict[str, float], trajectory: Solution | None = None

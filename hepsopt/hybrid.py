@@ -140,21 +140,18 @@ class Powertrain:
         rating and the rating."""
         veh = self.veh
         was_on = self.engine_on
-        running = self.t - self.on_since
-        if self.ems == "thermostat":
-            if not self.engine_on and self.soc <= veh.thermostat_soc_low:
-                self.engine_on = True
-            elif self.engine_on and self.soc >= veh.thermostat_soc_high and running >= veh.generator_min_on_s:
-                self.engine_on = False
-            power = generator.best_power_W(veh) if self.engine_on else 0.0
+        if not self.engine_on and self.soc <= veh.thermostat_soc_low:
+            self.engine_on = True
+        elif (self.engine_on and self.soc >= veh.thermostat_soc_high
+              and self.t - self.on_since >= veh.generator_min_on_s):
+            self.engine_on = False
+        if not self.engine_on:
+            power = 0.0
+        elif self.ems == "thermostat":
+            power = generator.best_power_W(veh)
         else:
-            if not self.engine_on and self.soc <= veh.thermostat_soc_low:
-                self.engine_on = True
-            elif self.engine_on and self.soc >= veh.thermostat_soc_high and running >= veh.generator_min_on_s:
-                self.engine_on = False
             rated = veh.generator_power_kw * 1e3
-            least = generator.LOAD_RANGE[0] * rated
-            power = min(max(demand_W + 0.1 * rated, least), rated) if self.engine_on else 0.0
+            power = min(max(demand_W + 0.1 * rated, generator.LOAD_RANGE[0] * rated), rated)
         if self.engine_on and not was_on:
             self.on_since = self.t
             self.ledger.engine_starts += 1

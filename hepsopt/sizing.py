@@ -86,6 +86,8 @@ class SizingResult:
     pareto: list[dict[str, Any]] = field(default_factory=list)
     diagnosis: str = ""
     motor_mass_kg: float = float("nan")
+    #: the packaged vehicle's motor by the same mass model (kg)
+    packaged_motor_mass_kg: float = float("nan")
     codesign: CoDesignResult | None = None
 
 
@@ -169,7 +171,7 @@ class Sizer:
     def vehicle(self, z: np.ndarray, req: Requirement | None = None) -> Vehicle:
         """The numeric vehicle of a requirement (or the road vehicle) at design ``z``."""
         values = [float(v) for v in self.vehicle_vector(np.asarray(z, float), req)]
-        return Vehicle(**dict(zip(NAMES, values, strict=True)))
+        return Vehicle.from_vector(values)
 
     def parameter_function(self, req: Requirement) -> ca.Function:
         """``p(z, q)``: the egress NLP's parameter vector of a transient requirement at design ``z``, from
@@ -248,6 +250,10 @@ class Sizer:
             k = [r.name for r in transient].index(spec.weighted_requirement)
             f = f + spec.time_weight_kg_per_s * m[k]
         return f
+
+    def objective_value(self, z: np.ndarray, times: Any, transient: list[Requirement]) -> float:
+        """The objective at a numeric design and the transient requirements' times (s)."""
+        return float(self._objective(ca.DM(np.asarray(z, float)), ca.DM(np.asarray(times, float)), transient))
 
     def _rows(self, z: Any, m: Any, transient: list[Requirement], relaxed: tuple[str, ...] = ()
               ) -> tuple[list[Any], list[float], list[float], list[str]]:
@@ -341,9 +347,7 @@ class Sizer:
         exprs, lo, hi, owners = self._rows(z, m, transient, relaxed)
         objective = ca.Function("objective", [z, m], [self._objective(z, m, transient)])
         rows = ca.Function("rows", [z, m], [ca.vertcat(*exprs)])
-        nlp = CoDesignNLP(self.design, scenarios, objective, rows, _IPOPT)
-        nlp.row_bounds = (np.array(lo), np.array(hi))  # type: ignore[attr-defined]
-        return nlp, owners
+        return CoDesignNLP(self.design, scenarios, objective, rows, _IPOPT, np.array(lo), np.array(hi)), owners
 
     def _q(self, transient: list[Requirement]) -> list[np.ndarray]:
         return [parameter_vector(self.scenario_base(r), r.problem) for r in transient]
@@ -352,13 +356,13 @@ class Sizer:
                      results: list[SolveResult], upper_override: dict[int, float] | None = None,
                      warm_from: CoDesignResult | None = None, scale: float | None = None) -> CoDesignResult:
         """Solve the co-design NLP from a design and a solution per scenario (or warm from a result)."""
-        lo, hi = nlp.row_bounds  # type: ignore[attr-defined]
-        hi = hi.copy()
+        hi = nlp.constraint_ub.copy()
         for i, v in (upper_override or {}).items():
             hi[i] = v
-        f0 = scale if scale is not None else max(abs(float(ca.Function("f", [], [self._objective(
-            ca.DM(z0), ca.DM([r.final_time_s for r in results]), transient)])()["o0"])), 1e-3)
-        return nlp.solve(self._q(transient), z0, [r.solution for r in results], lo, hi, f0, warm_from=warm_from)
+        f0 = scale if scale is not None else max(abs(self.objective_value(
+            z0, [r.final_time_s for r in results], transient)), 1e-3)
+        return nlp.solve(self._q(transient), z0, [r.solution for r in results], nlp.constraint_lb, hi, f0,
+                         warm_from=warm_from)
 
     # --- the whole sizing ---------------------------------------------------------------------------
     def run(self, pareto: int = 0, grid: bool = True, progress: Any = None) -> SizingResult:
@@ -433,7 +437,8 @@ class Sizer:
                            verification=verification, timing=timing, iterations=iterations,
                            vehicle=self.vehicle(z), resolves=dict(zip([r.name for r in transient], results,
                                                                       strict=True)),
-                           motor_mass_kg=float(self.motor_mass(z)), codesign=res)
+                           motor_mass_kg=float(self.motor_mass(z)), packaged_motor_mass_kg=self.base_motor_mass_kg,
+                           codesign=res)
         if grid:
             t3 = time.perf_counter()
             out.grid = self.grid_check(z, res.objective, transient, [r.solution for r in results])
@@ -613,8 +618,7 @@ class Sizer:
                 k = self.names.index("peak_power_kw")
                 rated = zz[self.names.index("rated_power_kw")]
                 zz[k] = min(self.design.upper[k], ratio * rated * (1.0 - 1e-9))
-            f = float(ca.Function("f", [], [self._objective(ca.DM(zz), ca.DM.zeros(len(transient)),
-                                                            transient)])()["o0"])
+            f = self.objective_value(zz, np.zeros(len(transient)), transient)
             cands.append((f, zz))
         cands.sort(key=lambda c: c[0])
         evaluated, best, best_z, reasons = 0, math.inf, None, {}

@@ -65,7 +65,7 @@ def format_summary(res: SizingResult, spec: SizingSpec) -> str:
     """The design, the objective and every requirement with value, limit, margin and binding."""
     lines = [f"sizing {spec.name}: {res.status}, {res.objective_name} = {res.objective:.6g} "
              f"{_UNITS[res.objective_name]} (motor {res.motor_mass_kg:.3f} kg; the packaged motor "
-             f"{_packaged_mass(spec):.3f} kg)"]
+             f"{res.packaged_motor_mass_kg:.3f} kg)"]
     lines.append("design:")
     for b in spec.design:
         v = res.design[b.name]
@@ -92,12 +92,6 @@ def format_summary(res: SizingResult, spec: SizingSpec) -> str:
             lines.append("  grid designs of lower objective fail: " + ", ".join(
                 f"{k} ({v})" for k, v in g["infeasible_by"].items()))
     return "\n".join(lines)
-
-
-def _packaged_mass(spec: SizingSpec) -> float:
-    from .sizing import Sizer
-
-    return Sizer(spec).base_motor_mass_kg
 
 
 def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> list[Path]:

@@ -97,7 +97,8 @@ class CoDesignNLP:
     """
 
     def __init__(self, design: DesignVariables, scenarios: list[Scenario], objective: ca.Function,
-                 constraints: ca.Function, ipopt_options: dict[str, Any] | None = None):
+                 constraints: ca.Function, ipopt_options: dict[str, Any] | None = None,
+                 constraint_lb: np.ndarray | None = None, constraint_ub: np.ndarray | None = None):
         t0 = time.perf_counter()
         self.design, self.scenarios = design, scenarios
         self.ipopt_options = {**DEFAULT_IPOPT, **(ipopt_options or {})}
@@ -136,6 +137,11 @@ class CoDesignNLP:
         m = ca.vertcat(*metrics)
         c = constraints(z, m)
         self.n_design_rows = int(c.numel())
+        #: the design rows' bounds when a solve gives none
+        self.constraint_lb = np.full(self.n_design_rows, -np.inf) if constraint_lb is None else np.asarray(
+            constraint_lb, float)
+        self.constraint_ub = np.full(self.n_design_rows, np.inf) if constraint_ub is None else np.asarray(
+            constraint_ub, float)
         g_parts.append(c)
         osc = ca.MX.sym("objective_scale")
         p_parts.append(osc)
@@ -172,8 +178,7 @@ class CoDesignNLP:
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds of the scaled NLP variables."""
-        lo = np.concatenate([self._lbw_parts[0], *self._lbw_parts[1:]])
-        hi = np.concatenate([self._ubw_parts[0], *self._ubw_parts[1:]])
+        lo, hi = np.concatenate(self._lbw_parts), np.concatenate(self._ubw_parts)
         sc = self._w_scale()
         sc[:self.design.n] = 1.0  # the design's bounds are scaled already
         return lo / sc, hi / sc
@@ -195,11 +200,14 @@ class CoDesignNLP:
         lo, hi = self.bounds()
         return np.clip(w, lo, hi)
 
-    def solve(self, q: list[np.ndarray], z0: np.ndarray, solutions: list[Solution], constraint_lb: np.ndarray,
-              constraint_ub: np.ndarray, objective_scale: float = 1.0, warm_from: CoDesignResult | None = None,
+    def solve(self, q: list[np.ndarray], z0: np.ndarray, solutions: list[Solution],
+              constraint_lb: np.ndarray | None = None, constraint_ub: np.ndarray | None = None,
+              objective_scale: float = 1.0, warm_from: CoDesignResult | None = None,
               primal: bool = True) -> CoDesignResult:
         """Solve from a design and a solution per scenario (or warm from a result of this NLP, with its
-        multipliers). ``constraint_lb/ub``: the bounds of the design constraints."""
+        multipliers). ``constraint_lb/ub``: the bounds of the design constraints (default: the NLP's)."""
+        constraint_lb = self.constraint_lb if constraint_lb is None else constraint_lb
+        constraint_ub = self.constraint_ub if constraint_ub is None else constraint_ub
         lo, hi = self.bounds()
         p = self.nlp_parameters(q, objective_scale)
         lbg = np.concatenate([*self.lbg_rows, np.asarray(constraint_lb, float)])
