@@ -3,28 +3,28 @@
 Public API, the command line's twin (same defaults, same results; see the README's "Python API")::
 
     from hepsopt import solve_problem, run_doe, replay_paper, load_problem, load_vehicle, EgressSolver
-    from hepsopt import load_sizing, size          # sizing (imported on first use)
+    from hepsopt import load_sizing, size          # sizing
 """
 
 __version__ = "0.1.0"
-
-from .api import run_doe, solve_problem  # noqa: E402
-from .egress import EgressSolver, SolveResult  # noqa: E402
-from .paper import replay_paper  # noqa: E402
-from .physics.options import ModelOptions, model_options  # noqa: E402
-from .problems import Problem, load_problem  # noqa: E402
-from .simulate import simulate  # noqa: E402
-from .vehicle import Vehicle, load_vehicle  # noqa: E402
 
 __all__ = ["EgressSolver", "ModelOptions", "Problem", "Sizer", "SolveResult", "Vehicle", "load_problem",
            "load_sizing", "load_vehicle", "model_options", "replay_paper", "run_doe", "simulate", "size",
            "solve_problem"]
 
-_LAZY = {"Sizer": "sizing", "size": "sizing", "load_sizing": "sizing_spec"}
+#: every public name and the module it lives in, imported on first use: ``python -m hepsopt solve``
+#: then loads only what a solve needs (not the sweep, sizing or replay machinery)
+_LAZY = {"run_doe": "api", "solve_problem": "api", "EgressSolver": "egress", "SolveResult": "egress",
+         "replay_paper": "paper", "ModelOptions": "physics.options", "model_options": "physics.options",
+         "Problem": "problems", "load_problem": "problems", "Vehicle": "vehicle",
+         "load_vehicle": "vehicle", "Sizer": "sizing", "size": "sizing", "load_sizing": "sizing_spec"}
+
+# eager: the function's name is its module's, and the function must win over the submodule attribute
+from .simulate import simulate  # noqa: E402
 
 
 def __getattr__(name: str):  # noqa: ANN202
-    """The sizing API, imported on first use (it is not needed by a solve)."""
+    """A public name, imported from its module on first use."""
     if name in _LAZY:
         import importlib
 

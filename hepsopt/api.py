@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .doe import SweepConfig, SweepReport, SweepSpec, compute_boundary, parse_vary, run_sweep
-from .doe_report import write_reports
 from .egress import EgressSolver, SolveResult
 from .problems import Problem, find_problem, load_problem
 from .vehicle import Vehicle
+
+if TYPE_CHECKING:  # the sweep machinery is imported by run_doe, not by a solve
+    from .doe import SweepReport
 
 
 def solve_problem(name_or_path: str | Problem, vehicle_path: str | Path | None = None,
@@ -47,6 +49,9 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     at the end. Returns (output folder, report, boundary rows); ``report.interrupted`` after Ctrl-C
     (then the boundary is what was stored before it and no report is written).
     """
+    from .doe import SweepConfig, SweepSpec, compute_boundary, parse_vary, run_sweep
+    from .doe_report import write_reports
+
     path = str(find_problem(problem))
     fixed = tuple(sorted((values or {}).items()))
     factors = [parse_vary(v, design) for v in vary]

@@ -88,8 +88,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     from .api import solve_problem
+    from .figure_pool import FigurePool
     from .physics.validity import warn
-    from .plots import plot_solution
     from .problems import load_problem
     from .solution_report import format_summary, limit_warning, write_solution
 
@@ -97,9 +97,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
     loaded.vehicle(args.vehicle)  # bad input fails before the output folder is made
     out = _out_dir(args, "solve", loaded.name)
     _note_vehicle(args.vehicle or loaded.vehicle_path)
-    problem, vehicle, result, model = solve_problem(loaded, vehicle_path=args.vehicle, model=args.model)
-    paths = write_solution(result, problem, vehicle, model, out)
-    paths += plot_solution(result.outputs, problem.phases, out, problem.name)
+    with FigurePool() as figures:  # matplotlib is imported by a child process while this one solves
+        problem, vehicle, result, model = solve_problem(loaded, vehicle_path=args.vehicle, model=args.model)
+        paths = write_solution(result, problem, vehicle, model, out)
+        paths += figures.draw(result.outputs, problem.phases, out, problem.name)
     for ps in result.passes:
         corners = f", {ps.corners} corner intervals" if ps.corners else ""
         print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}{corners}, "

@@ -15,18 +15,34 @@ from .paper import ANGLES_DEG, ReplayResult, _mkey, _tkey  # noqa: E402
 _LOAD = {665.0: "25 %", 730.0: "50 %", 795.0: "75 %", 860.0: "100 %"}
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
+def _save(fig: plt.Figure, path: Path, layout: bool = True) -> Path:
+    if layout:
+        fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def _decorate(*axes: plt.Axes, fontsize: int = 8, ncol: int = 1) -> None:
+def warm_up() -> None:
+    """Draw a small figure with every font size the solution figures use into memory: the first figure
+    a process draws otherwise pays for loading the fonts and the renderer (about 0.1 s)."""
+    import io
+
+    fig, ax = plt.subplots(figsize=(3, 2))
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="warm-up")
+    ax.set(xlabel="t (s)", ylabel="speed (km/h)", title="warm-up")
+    ax.legend(fontsize=7)
+    fig.suptitle("warm-up")
+    ax.text(0.5, 0.5, "8", fontsize=8)
+    fig.savefig(io.BytesIO(), format="png", dpi=110)
+    plt.close(fig)
+
+
+def _decorate(*axes: plt.Axes, fontsize: int = 8, ncol: int = 1, loc: str = "best") -> None:
     """Light grid and a legend on each axis."""
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=fontsize, ncol=ncol)
+        ax.legend(fontsize=fontsize, ncol=ncol, loc=loc)
 
 
 def _mass_label(m: float) -> str:
@@ -142,9 +158,7 @@ def motor_envelope(outputs: list[dict], phase_names: tuple[str, ...]) -> tuple[n
     return w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w)
 
 
-def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
-    """Figures of an optimal solution: motion, motor envelope, traction, draft/buoyancy, resistances."""
-    paths = []
+def _solution_motion(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     for name, o, c in _each(outputs, phase_names):
         axes[0, 0].plot(o["t"], 3.6 * o["v"], color=c, label=name)
@@ -156,10 +170,13 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
-    axes[0, 0].legend()
+    axes[0, 0].legend(loc="lower right")
     fig.suptitle(f"{title}: speed and position (s = 0 at the slipway toe)")
-    paths.append(_save(fig, out / "motion.png"))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.08, top=0.93, wspace=0.2, hspace=0.25)
+    return [_save(fig, out / "motion.png", layout=False)]
 
+
+def _solution_motor(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4.2))
     for name, o, c in _each(outputs, phase_names):
         a1.plot(o["t"], o["T_wheel"], color=c, label=f"{name}: to wheels")
@@ -173,10 +190,13 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
     a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
     a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
     a3.set(xlabel="motor speed (rpm)", ylabel="total motor torque (N*m)", title="torque-speed plane")
-    _decorate(a1, a2, a3, fontsize=7)
+    _decorate(a1, a2, a3, fontsize=7, loc="best")
     fig.suptitle(f"{title}: motor against its envelope")
-    paths.append(_save(fig, out / "motor_envelope.png"))
+    fig.subplots_adjust(left=0.045, right=0.99, bottom=0.12, top=0.85, wspace=0.24)
+    return [_save(fig, out / "motor_envelope.png", layout=False)]
 
+
+def _solution_traction(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7, 4.4))
     for name, o, c in _each(outputs, phase_names):
         if "F_traction_max" in o:
@@ -185,26 +205,33 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
         if name != "land":
             ax.plot(o["s"], o["thrust_net"], color=c, ls=":", label=f"{name}: net thrust")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: wheel force against the traction limit")
-    _decorate(ax, fontsize=7)
-    paths.append(_save(fig, out / "traction.png"))
+    _decorate(ax, fontsize=7, loc="best")
+    fig.subplots_adjust(left=0.12, right=0.98, bottom=0.11, top=0.92)
+    return [_save(fig, out / "traction.png", layout=False)]
 
+
+def _solution_draft(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     afloat = [(n, o, c) for n, o, c in _each(outputs, phase_names) if "draft" in o and "buoyancy" in o]
-    if any(n == "transition" for n, _, _ in afloat):
-        fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.2))
-        for name, o, c in afloat:
-            a1.plot(o["s"], o["draft"], color=c, label=f"{name}: stern draft")
-            a2.plot(o["s"], o["immersion"], color=c, label=f"{name}: propeller immersion")
-            a3.plot(o["s"], o["buoyancy"], color=c, label=f"{name}: buoyancy")
-            if "N_rear" in o:
-                a3.plot(o["s"], o["N_rear"], color=c, ls="--", label=f"{name}: N_rear (driven axle)")
-                a3.plot(o["s"], o["N_front"], color=c, ls=":", label=f"{name}: N_front")
-        a1.set(xlabel="s (m)", ylabel="m", title="stern draft (level afloat, trimming, on the wedge)")
-        a2.set(xlabel="s (m)", ylabel="share of open-water thrust", title="propeller immersion", ylim=(-0.02, 1.05))
-        a3.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
-        _decorate(a1, a2, a3, fontsize=7)
-        fig.suptitle(f"{title}: the hull leaving the water (s = 0: the toe, where the rear wheels touch)")
-        paths.append(_save(fig, out / "draft_buoyancy.png"))
+    if not any(n == "transition" for n, _, _ in afloat):
+        return []
+    fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.2))
+    for name, o, c in afloat:
+        a1.plot(o["s"], o["draft"], color=c, label=f"{name}: stern draft")
+        a2.plot(o["s"], o["immersion"], color=c, label=f"{name}: propeller immersion")
+        a3.plot(o["s"], o["buoyancy"], color=c, label=f"{name}: buoyancy")
+        if "N_rear" in o:
+            a3.plot(o["s"], o["N_rear"], color=c, ls="--", label=f"{name}: N_rear (driven axle)")
+            a3.plot(o["s"], o["N_front"], color=c, ls=":", label=f"{name}: N_front")
+    a1.set(xlabel="s (m)", ylabel="m", title="stern draft (level afloat, trimming, on the wedge)")
+    a2.set(xlabel="s (m)", ylabel="share of open-water thrust", title="propeller immersion", ylim=(-0.02, 1.05))
+    a3.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
+    _decorate(a1, a2, a3, fontsize=7, loc="best")
+    fig.suptitle(f"{title}: the hull leaving the water (s = 0: the toe, where the rear wheels touch)")
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.12, top=0.85, wspace=0.24)
+    return [_save(fig, out / "draft_buoyancy.png", layout=False)]
 
+
+def _solution_resistance(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     fig, ax = plt.subplots(figsize=(8, 4.6))
     styles = {"R_F": "-", "R_W": "--", "R_TR": "-.", "R_A": ":", "R_bluff": (0, (5, 1, 1, 1)),
               "R_table": (0, (3, 1)), "R_APP": (0, (1, 2)), "R_B": (0, (2, 2)),
@@ -215,6 +242,20 @@ def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, 
                 lw = 2.0 if comp.startswith("F") else 1.0
                 ax.plot(o["s"], o[comp], color=c, ls=ls, lw=lw, label=f"{name}: {comp}")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: resistance components (thin: hydrodynamic)")
-    _decorate(ax, fontsize=7, ncol=2)
-    paths.append(_save(fig, out / "resistance.png"))
+    _decorate(ax, fontsize=7, ncol=2, loc="best")
+    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.11, top=0.93)
+    return [_save(fig, out / "resistance.png", layout=False)]
+
+
+#: the figures of an optimal solution, in the order they are written (each may be drawn by its own process)
+SOLUTION_FIGURES = (_solution_motion, _solution_motor, _solution_traction, _solution_draft, _solution_resistance)
+
+
+def plot_solution(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str,
+                  figures: list[int] | None = None) -> list[Path]:
+    """Figures of an optimal solution: motion, motor envelope, traction, draft/buoyancy, resistances.
+    ``figures``: indices into :data:`SOLUTION_FIGURES` (default all)."""
+    paths: list[Path] = []
+    for i in range(len(SOLUTION_FIGURES)) if figures is None else figures:
+        paths += SOLUTION_FIGURES[i](outputs, phase_names, out, title)
     return paths

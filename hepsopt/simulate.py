@@ -18,7 +18,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import phases
 from .errors import InputError
@@ -234,6 +233,8 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
 
     th0 = float(vehicle.initial_winding_temperature) if theta0 is None else float(theta0)
     x0 = np.array([s0, v0, 0.0, 0.0, th0])
+    from scipy.integrate import solve_ivp  # here: 0.4 s of imports that `hepsopt list` does not need
+
     sol = solve_ivp(f, (0.0, t_end), x0, method="DOP853", rtol=rtol, atol=atol, events=events,
                     dense_output=True, max_step=max_step)
     if sol.status < 0:

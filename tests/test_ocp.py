@@ -160,3 +160,64 @@ def test_refinement_splits_by_the_error_and_pads_to_the_ladder():
     # a marked interval (a corner of the control) is halved on top, unpadded
     marked = refined_mesh(Mesh.uniform(4, 3), np.full(4, 1e-7), 1e-6, 80, base=4, split=np.array([0, 1, 0, 0]))
     assert marked.fractions == pytest.approx([0.25, 0.125, 0.125, 0.25, 0.25])
+
+
+def _casadi_derivatives(tr):
+    """CasADi's own Jacobian and Hessian of the Lagrangian of a transcription's NLP (expanded to SX)."""
+    nlp = tr._nlp
+    expanded = ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).expand()
+    w, p = ca.SX.sym("w", nlp["x"].numel()), ca.SX.sym("p", nlp["p"].numel())
+    f, g = expanded(w, p)
+    lam_f, lam_g = ca.SX.sym("lf"), ca.SX.sym("lg", g.numel())
+    return (ca.Function("g", [w, p], [g, ca.jacobian(g, w)]), ca.Function("grad", [w, p], [f, ca.gradient(f, w)]),
+            ca.Function("h", [w, p, lam_f, lam_g], [ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), w)[0])]))
+
+
+def test_kernel_derivatives_equal_casadis_own_on_the_egress_nlp():
+    """The Jacobian and the Hessian of the Lagrangian assembled from the interval kernels (what IPOPT
+    gets, :mod:`hepsopt.ocp.derivatives`) equal CasADi's derivatives of the whole expanded NLP, to
+    rounding: three linked phases with path rows at and between the collocation points, boundary
+    conditions and the control regularisation, at a perturbed point with random multipliers."""
+    from hepsopt.egress import EgressSolver, parameter_vector
+    from hepsopt.problems import load_problem
+
+    problem = load_problem("min_time_egress")
+    solver = EgressSolver(problem)
+    vehicle = problem.vehicle()
+    res = solver.solve(vehicle, refine=False, verify=False)
+    tr = res.extras["transcription"]
+    assert [b[0] for b in tr.constraint_blocks].count("transition.path_between") == 1
+    p = tr.nlp_parameters(parameter_vector(vehicle, problem))
+    rng = np.random.default_rng(3)
+    w = res.nlp.w * (1.0 + 0.05 * rng.standard_normal(res.nlp.w.size))
+    lam_g = rng.standard_normal(tr.n_constraints)
+    jac_ref, grad_ref, hess_ref = _casadi_derivatives(tr)
+    d = tr._derivatives
+    g, jac = d["jac_g"](w, p)
+    g0, jac0 = jac_ref(w, p)
+    assert float(ca.mmax(ca.fabs(g - g0))) < 1e-12 * max(1.0, float(ca.mmax(ca.fabs(g0))))
+    assert float(ca.mmax(ca.fabs(jac - jac0))) < 1e-12 * float(ca.mmax(ca.fabs(jac0)))
+    f, grad = d["grad_f"](w, p)
+    f0, grad0 = grad_ref(w, p)
+    assert float(f) == pytest.approx(float(f0), rel=1e-14)
+    assert np.allclose(np.asarray(grad).ravel(), np.asarray(grad0).ravel(), rtol=1e-13, atol=1e-14)
+    hess, hess0 = d["hess_lag"](w, p, 0.7, lam_g), hess_ref(w, p, 0.7, lam_g)
+    assert hess.sparsity().is_triu()
+    assert float(ca.mmax(ca.fabs(hess - hess0))) < 1e-12 * float(ca.mmax(ca.fabs(hess0)))
+
+
+def test_kernel_derivatives_serve_phases_without_path_rows():
+    """The double integrator (two phases sharing a boundary state, degrees 3 and 2) and the
+    brachistochrone (degree 4, nonlinear in the state and the control), neither with path rows: the
+    assembled derivatives equal CasADi's own."""
+    cases = [(Transcription(_double_integrator(), [Mesh.uniform(3, 3), Mesh.uniform(4, 2)]), [1.5]),
+             (Transcription(_brachistochrone()[0], [Mesh.uniform(5, 4)]), [2.0, 1.0])]
+    rng = np.random.default_rng(5)
+    for tr, params in cases:
+        p = tr.nlp_parameters(np.array(params))
+        w, lam_g = rng.standard_normal(tr.n_variables), rng.standard_normal(tr.n_constraints)
+        jac_ref, _, hess_ref = _casadi_derivatives(tr)
+        hess0 = hess_ref(w, p, 1.0, lam_g)
+        assert float(ca.mmax(ca.fabs(tr._derivatives["jac_g"](w, p)[1] - jac_ref(w, p)[1]))) < 1e-12
+        assert float(ca.mmax(ca.fabs(tr._derivatives["hess_lag"](w, p, 1.0, lam_g) - hess0))) < 1e-12 * max(
+            1.0, float(ca.mmax(ca.fabs(hess0))))

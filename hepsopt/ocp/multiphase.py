@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .collocation import interpolation_matrix, radau_scheme
+from .derivatives import KernelRows, derivative_functions, structured_options
 from .solution import PhaseSolution, Solution
 
 
@@ -120,6 +121,8 @@ class MultiphaseOCP:
     objective_scale: float = 1.0
     links: list[tuple[str, ...]] | None = None
     control_regularization: float = 0.0
+    #: the interval kernels and their derivatives, kept between the NLPs of other mesh shapes of this OCP
+    derivative_cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def link_names(self, k: int) -> tuple[str, ...]:
         """States continuous from phase ``k`` to phase ``k + 1``."""
@@ -167,12 +170,17 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
               "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-6}
 
 
-def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], mode: str) -> ca.Function:
-    """An IPOPT instance (expanded to SX) of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
-    :data:`PRIMAL_IPOPT`) or ``warm`` (with multipliers: :data:`WARM_IPOPT`)."""
+def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], mode: str,
+                 derivatives: dict[str, ca.Function] | None = None) -> ca.Function:
+    """An IPOPT instance of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
+    :data:`PRIMAL_IPOPT`) or ``warm`` (with multipliers: :data:`WARM_IPOPT`). ``derivatives``: IPOPT's
+    ``grad_f``, ``jac_g`` and ``hess_lag`` (:func:`hepsopt.ocp.derivatives.derivative_functions`);
+    without them the NLP is expanded to SX and CasADi differentiates it."""
     ipopt = dict(ipopt_options)
     ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
-    opts = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
+    opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
+    if derivatives is not None:
+        opts.update(structured_options(derivatives))
     return ca.nlpsol(name, "ipopt", nlp, opts)
 
 
@@ -243,6 +251,8 @@ class Block:
     durations: ca.MX
     metric: ca.MX
     regularization: ca.MX
+    #: per phase, where its interval kernel's rows and variables sit (:mod:`hepsopt.ocp.derivatives`)
+    kernels: list[KernelRows] = field(default_factory=list)
 
 
 def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0) -> Block:
@@ -262,13 +272,15 @@ def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0
     slices: list[dict[str, slice]] = []
     constraint_blocks: list[tuple[str, int, int]] = []
     xs, us, ts = [], [], []
+    kernels: list[KernelRows] = []
 
-    def add_g(name: str, expr: ca.MX, lo: np.ndarray, hi: np.ndarray) -> None:
+    def add_g(name: str, expr: ca.MX, lo: np.ndarray, hi: np.ndarray) -> int:
         start = sum(part.numel() for part in g_parts)
         g_parts.append(expr)
         lbg.append(np.broadcast_to(lo, (expr.numel(),)).astype(float))
         ubg.append(np.broadcast_to(hi, (expr.numel(),)).astype(float))
         constraint_blocks.append((name, start, start + expr.numel()))
+        return start
 
     for ph, mesh in zip(ocp.phases, meshes, strict=True):
         k = mesh.degree
@@ -315,12 +327,15 @@ def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0
         # only the rows that depend on the controls between the points: the state polynomial is smooth
         # between the nodes (to the collocation error), so a state-only row (an axle load, the wheel
         # speed) holds there too
-        rows_u = _control_dependent_rows(ph) if has_path and k >= 2 else []
-        kernel = _interval_kernel(ph, scheme, m_x, m_u, rows_u, ocp.n_params)
+        key = ("kernel", ph.name, k)
+        if key not in ocp.derivative_cache:  # the kernel depends on the phase and the degree only
+            rows_u = _control_dependent_rows(ph) if has_path and k >= 2 else []
+            ocp.derivative_cache[key] = (_interval_kernel(ph, scheme, m_x, m_u, rows_u, ocp.n_params), rows_u)
+        kernel, rows_u = ocp.derivative_cache[key]
         blocks = ca.horzcat(*[x[:, i * k:i * k + k + 1] for i in range(n)])
         defects, g_path, g_between = kernel.map(n)(blocks, u, (fractions * duration).T, ca.repmat(p, 1, n),
                                                    ca.repmat(xsc, 1, n))
-        add_g(f"{ph.name}.collocation", ca.vec(defects), 0.0, 0.0)
+        row_starts: list[int | None] = [add_g(f"{ph.name}.collocation", ca.vec(defects), 0.0, 0.0), None, None]
         # the control polynomial between the collocation points (and extrapolated to the interval's
         # start) within the control bounds too: otherwise the optimiser exploits its overshoot
         lo_u, hi_u = np.asarray(ph.control_lb, float), np.asarray(ph.control_ub, float)
@@ -332,15 +347,18 @@ def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0
             add_g(f"{ph.name}.control_between", ca.vertcat(*rows), np.tile(lo_u[bounded] / usc[bounded], reps),
                   np.tile(hi_u[bounded] / usc[bounded], reps))
         if has_path:
-            add_g(f"{ph.name}.path", ca.vec(g_path), np.tile(ph.path_lb, n_nodes - 1),
-                  np.tile(ph.path_ub, n_nodes - 1))
+            row_starts[1] = add_g(f"{ph.name}.path", ca.vec(g_path), np.tile(ph.path_lb, n_nodes - 1),
+                                  np.tile(ph.path_ub, n_nodes - 1))
             if rows_u:
                 # and between the collocation points, on the state and control polynomials: else the
                 # optimiser hides a jump of the control inside an interval, where the polynomial's
                 # excursion breaks the torque and power limits unseen
                 reps = between.size * n
-                add_g(f"{ph.name}.path_between", ca.vec(g_between), np.tile(np.asarray(ph.path_lb)[rows_u], reps),
-                      np.tile(np.asarray(ph.path_ub)[rows_u], reps))
+                row_starts[2] = add_g(f"{ph.name}.path_between", ca.vec(g_between),
+                                      np.tile(np.asarray(ph.path_lb)[rows_u], reps),
+                                      np.tile(np.asarray(ph.path_ub)[rows_u], reps))
+        kernels.append(KernelRows(kernel, n, k, ph.nx, ph.nu, sl["X"].start, sl["U"].start, sl["T"].start,
+                                  (row_starts[0], row_starts[1], row_starts[2]), usc, xsc, tsc, fractions))
     for kk in range(len(ocp.phases) - 1):
         a, b = ocp.phases[kk], ocp.phases[kk + 1]
         names = ocp.link_names(kk)
@@ -366,7 +384,7 @@ def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0
     return Block(w=ca.vertcat(*w_parts), lbw_si=np.concatenate(lbw), ubw_si=np.concatenate(ubw), slices=slices,
                  g=g_parts, lbg=lbg, ubg=ubg, blocks=constraint_blocks, fractions=fraction_syms,
                  scale_syms=scale_syms, x0=x0, xf=xf, durations=durations,
-                 metric=ocp.objective(x0, xf, durations, p), regularization=regularization)
+                 metric=ocp.objective(x0, xf, durations, p), regularization=regularization, kernels=kernels)
 
 
 def w_scale(phases: list[Phase], meshes: list[Mesh], scales: tuple) -> np.ndarray:
@@ -453,9 +471,11 @@ class Transcription:
         self.lbg, self.ubg = np.concatenate(block.lbg), np.concatenate(block.ubg)
         p_all = ca.vertcat(p, *block.fractions, *block.scale_syms, osc)
         self._nlp = {"x": self.w, "p": p_all, "f": objective, "g": self.g}
+        self._derivatives = derivative_functions(self.w, p_all, p, objective, self.g, block.kernels, ocp.n_params,
+                                                 ocp.derivative_cache)
         self._solvers: dict[str, ca.Function] = {}
         self._solver("cold")
-        self.constraint_function = ca.Function("g", [self.w, p_all], [self.g]).expand()
+        self.constraint_function = ca.Function("g", [self.w, p_all], [self.g])
         self.build_s = time.perf_counter() - t0
 
     @staticmethod
@@ -504,7 +524,7 @@ class Transcription:
     def _solver(self, mode: str) -> ca.Function:
         """The IPOPT instance for a start ``mode``: cold, primal (a good guess) or warm (with multipliers)."""
         if mode not in self._solvers:
-            self._solvers[mode] = ipopt_solver("ocp", self._nlp, self.ipopt_options, mode)
+            self._solvers[mode] = ipopt_solver("ocp", self._nlp, self.ipopt_options, mode, self._derivatives)
         return self._solvers[mode]
 
     @property
