@@ -16,6 +16,8 @@ import statistics
 import tempfile
 import time
 
+from bench_solve import CLI_COLUMNS, cli_wall  # the same fresh-process CLI timing as bench_solve.py
+
 from hepsopt.api import run_doe
 from hepsopt.doe import grid_design, parse_vary
 from hepsopt.egress import EgressSolver
@@ -72,6 +74,7 @@ def main() -> None:
     parser.add_argument("problems", nargs="*", default=["paper_transition", "min_time_egress"])
     parser.add_argument("--points", type=int, default=100)
     parser.add_argument("--rebuild-points", type=int, default=5)
+    parser.add_argument("--cli-runs", type=int, default=3)
     args = parser.parse_args()
     print(f"{'problem':<18} {'pts/s 1 worker':>15} {'pts/s 2 workers':>16} {'2w/1w':>6} "
           f"{'rebuild s/pt':>13} {'re-solve s/pt':>14} {'speed-up':>9} {'warm s/pt':>10} {'speed-up':>9}  statuses")
@@ -81,6 +84,12 @@ def main() -> None:
         rb, rs, rw = rebuild_vs_resolve(name, args.rebuild_points)
         print(f"{name:<18} {r1:>15.2f} {r2:>16.2f} {r2 / r1:>6.2f} {rb:>13.2f} {rs:>14.3f} {rb / rs:>8.1f}x "
               f"{rw:>10.3f} {rb / rw:>8.1f}x  {c1}")
+    print(f"\ntarget (issue 12): >= 10 points/s for paper_transition on 2 workers\n"
+          f"CLI `solve` in a fresh process (median of {args.cli_runs}), seconds")
+    print(f"{'problem':<20} " + " ".join(f"{c[:-2]:>8}" for c in CLI_COLUMNS))
+    for name in args.problems:
+        c = cli_wall(name, args.cli_runs)
+        print(f"{name:<20} " + " ".join(f"{c[k]:>8.2f}" for k in CLI_COLUMNS))
 
 
 if __name__ == "__main__":

@@ -7,7 +7,9 @@ verification, and the rest (problem loading, solution.json, figures).
     python benchmarks/bench_solve.py [--runs 5] [--cli-runs 3] [problem ...]
 
 Targets (issue 3): paper_transition solved in < 0.1 s and min_time_egress in < 0.5 s once built; a warm
-re-solve at a nearby parameter >= 3x faster than a cold build and solve.
+re-solve at a nearby parameter >= 3x faster than a cold build and solve. Issue 12: the CLI ``solve
+min_time_egress`` under 1.5 s of wall time in a fresh process; ``rest`` is loading the problem, the
+outputs, ``solution.json`` and waiting for the figures (drawn by two forked processes).
 """
 
 from __future__ import annotations
@@ -56,6 +58,10 @@ def bench(name: str, runs: int) -> dict[str, float]:
     return out
 
 
+#: the columns of the CLI timing: wall time, interpreter start, imports, then the solve's own parts
+CLI_COLUMNS = ("wall_s", "start_s", "import_s", "guess_s", "build_s", "ipopt_s", "refine_s", "verify_s", "rest_s")
+
+
 def cli_wall(name: str, runs: int) -> dict[str, float]:
     """Medians over ``runs`` fresh processes of ``python -m hepsopt solve NAME``: wall time and its parts."""
     rows = []
@@ -92,11 +98,10 @@ def main() -> None:
               f"{r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} {r['warm_speedup']:>18.1f}x")
     print(f"\nCLI `solve` in a fresh process (median of {args.cli_runs}), seconds; target (issue 12): min_time_egress "
           "< 1.5 s")
-    cols = ("wall_s", "start_s", "import_s", "guess_s", "build_s", "ipopt_s", "refine_s", "verify_s", "rest_s")
-    print(f"{'problem':<20} " + " ".join(f"{c[:-2]:>8}" for c in cols))
+    print(f"{'problem':<20} " + " ".join(f"{c[:-2]:>8}" for c in CLI_COLUMNS))
     for name in args.problems:
         c = cli_wall(name, args.cli_runs)
-        print(f"{name:<20} " + " ".join(f"{c[k]:>8.2f}" for k in cols))
+        print(f"{name:<20} " + " ".join(f"{c[k]:>8.2f}" for k in CLI_COLUMNS))
 
 
 if __name__ == "__main__":

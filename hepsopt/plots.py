@@ -158,6 +158,18 @@ def motor_envelope(outputs: list[dict], phase_names: tuple[str, ...]) -> tuple[n
     return w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w)
 
 
+#: the margins of a row of three axes under a title (fixed: cheaper than tight_layout, same look)
+_ROW_OF_THREE = {"left": 0.05, "right": 0.99, "bottom": 0.12, "top": 0.85, "wspace": 0.24}
+
+
+def _finish(fig: plt.Figure, path: Path, suptitle: str | None, **margins: float) -> list[Path]:
+    """Title, fixed margins (figure fractions) and save: a solution figure's last steps."""
+    if suptitle:
+        fig.suptitle(suptitle)
+    fig.subplots_adjust(**margins)
+    return [_save(fig, path, layout=False)]
+
+
 def _solution_motion(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     fig, axes = plt.subplots(2, 2, figsize=(11, 7))
     for name, o, c in _each(outputs, phase_names):
@@ -171,9 +183,8 @@ def _solution_motion(outputs: list[dict], phase_names: tuple[str, ...], out: Pat
         ax.set_ylabel(yl)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(loc="lower right")
-    fig.suptitle(f"{title}: speed and position (s = 0 at the slipway toe)")
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.08, top=0.93, wspace=0.2, hspace=0.25)
-    return [_save(fig, out / "motion.png", layout=False)]
+    return _finish(fig, out / "motion.png", f"{title}: speed and position (s = 0 at the slipway toe)",
+                   left=0.07, right=0.98, bottom=0.08, top=0.93, wspace=0.2, hspace=0.25)
 
 
 def _solution_motor(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
@@ -191,9 +202,7 @@ def _solution_motor(outputs: list[dict], phase_names: tuple[str, ...], out: Path
     a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
     a3.set(xlabel="motor speed (rpm)", ylabel="total motor torque (N*m)", title="torque-speed plane")
     _decorate(a1, a2, a3, fontsize=7, loc="best")
-    fig.suptitle(f"{title}: motor against its envelope")
-    fig.subplots_adjust(left=0.045, right=0.99, bottom=0.12, top=0.85, wspace=0.24)
-    return [_save(fig, out / "motor_envelope.png", layout=False)]
+    return _finish(fig, out / "motor_envelope.png", f"{title}: motor against its envelope", **_ROW_OF_THREE)
 
 
 def _solution_traction(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
@@ -206,8 +215,7 @@ def _solution_traction(outputs: list[dict], phase_names: tuple[str, ...], out: P
             ax.plot(o["s"], o["thrust_net"], color=c, ls=":", label=f"{name}: net thrust")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: wheel force against the traction limit")
     _decorate(ax, fontsize=7, loc="best")
-    fig.subplots_adjust(left=0.12, right=0.98, bottom=0.11, top=0.92)
-    return [_save(fig, out / "traction.png", layout=False)]
+    return _finish(fig, out / "traction.png", None, left=0.12, right=0.98, bottom=0.11, top=0.92)
 
 
 def _solution_draft(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
@@ -226,9 +234,8 @@ def _solution_draft(outputs: list[dict], phase_names: tuple[str, ...], out: Path
     a2.set(xlabel="s (m)", ylabel="share of open-water thrust", title="propeller immersion", ylim=(-0.02, 1.05))
     a3.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
     _decorate(a1, a2, a3, fontsize=7, loc="best")
-    fig.suptitle(f"{title}: the hull leaving the water (s = 0: the toe, where the rear wheels touch)")
-    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.12, top=0.85, wspace=0.24)
-    return [_save(fig, out / "draft_buoyancy.png", layout=False)]
+    suptitle = f"{title}: the hull leaving the water (s = 0: the toe, where the rear wheels touch)"
+    return _finish(fig, out / "draft_buoyancy.png", suptitle, **_ROW_OF_THREE)
 
 
 def _solution_resistance(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
@@ -243,8 +250,7 @@ def _solution_resistance(outputs: list[dict], phase_names: tuple[str, ...], out:
                 ax.plot(o["s"], o[comp], color=c, ls=ls, lw=lw, label=f"{name}: {comp}")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: resistance components (thin: hydrodynamic)")
     _decorate(ax, fontsize=7, ncol=2, loc="best")
-    fig.subplots_adjust(left=0.1, right=0.98, bottom=0.11, top=0.93)
-    return [_save(fig, out / "resistance.png", layout=False)]
+    return _finish(fig, out / "resistance.png", None, left=0.1, right=0.98, bottom=0.11, top=0.93)
 
 
 #: the figures of an optimal solution, in the order they are written (each may be drawn by its own process)

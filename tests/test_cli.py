@@ -51,3 +51,40 @@ def test_malformed_vehicle_toml(tmp_path):
 def test_unknown_scenario_is_rejected():
     r = run("replay", "moon")
     assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+_POOL_SCRIPT = """
+import json, pickle, sys
+from pathlib import Path
+from hepsopt.figure_pool import FigurePool
+from hepsopt.plots import plot_solution
+outputs, phases = pickle.loads(Path(sys.argv[1]).read_bytes())
+with FigurePool() as pool:
+    forked = pool.pid is not None
+    parallel = pool.draw(outputs, phases, Path(sys.argv[2]), "t")
+serial = plot_solution(outputs, phases, Path(sys.argv[3]), "t")
+print(json.dumps([forked, [p.name for p in parallel], [p.name for p in serial]]))
+"""
+
+
+def test_figure_pool_draws_the_serial_figures_in_forked_processes(tmp_path):
+    """In a fresh process (no other threads) the pool forks, and its two processes write the same five
+    files, byte for byte, as drawing them one after the other in the process itself."""
+    import json
+    import pickle
+
+    from hepsopt.api import solve_problem
+
+    _, _, res, _ = solve_problem("min_time_egress")
+    data = tmp_path / "outputs.pkl"
+    data.write_bytes(pickle.dumps((res.outputs, ("water", "transition", "land"))))
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    run = subprocess.run([sys.executable, "-c", _POOL_SCRIPT, str(data), str(tmp_path / "a"), str(tmp_path / "b")],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    forked, parallel, serial = json.loads(run.stdout.strip().splitlines()[-1])
+    names = ["motion.png", "motor_envelope.png", "traction.png", "draft_buoyancy.png", "resistance.png"]
+    assert forked and parallel == names and serial == names  # forked, and the paths in the serial order
+    for n in names:
+        assert (tmp_path / "a" / n).read_bytes() == (tmp_path / "b" / n).read_bytes(), n

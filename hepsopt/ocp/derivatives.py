@@ -129,11 +129,13 @@ def _sparse(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray) -> tuple[c
     return sp, position
 
 
-def derivative_functions(w: ca.MX, p_all: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, uses: list[KernelRows],
+def derivative_functions(w: ca.MX, p_all: ca.MX, p: ca.MX, f: ca.MX, g_parts: list[ca.MX], uses: list[KernelRows],
                          n_params: int, cache: dict | None = None) -> dict[str, ca.Function]:
-    """IPOPT's ``grad_f``, ``jac_g`` and ``hess_lag`` for the NLP ``min f(w, p_all) s.t. g(w, p_all)``
-    whose kernel rows are ``uses`` (``p``: the OCP parameters inside ``p_all``). ``cache``: kernel
-    derivatives by (kernel name, degree), kept between NLPs of other mesh shapes."""
+    """IPOPT's ``grad_f``, ``jac_g`` and ``hess_lag`` for the NLP ``min f(w, p_all) s.t. g(w, p_all)``,
+    ``g`` the blocks ``g_parts`` stacked, whose kernel rows are ``uses`` (``p``: the OCP parameters
+    inside ``p_all``); every block is all kernel rows or none. ``cache``: kernel derivatives by (kernel
+    name, degree), kept between NLPs of other mesh shapes."""
+    g = ca.vertcat(*g_parts)
     nw, ng = int(w.numel()), int(g.numel())
     kernel_rows = np.zeros(ng, dtype=bool)
     jac_parts: list[ca.MX] = []
@@ -168,7 +170,14 @@ def derivative_functions(w: ca.MX, p_all: ca.MX, p: ca.MX, f: ca.MX, g: ca.MX, u
         hc.append(np.maximum(a, b).ravel(order="F"))
     # the rest: small, expanded and differentiated as one SX function
     rest = np.flatnonzero(~kernel_rows)
-    g_rest = g[rest.tolist()] if rest.size else ca.MX(0, 1)
+    starts = np.cumsum([0] + [int(part.numel()) for part in g_parts])
+    rest_parts = []
+    for part, a, b in zip(g_parts, starts[:-1], starts[1:], strict=True):
+        if not kernel_rows[a:b].any():
+            rest_parts.append(part)  # the block itself: slicing g would expand the kernels' graph too
+        elif not kernel_rows[a:b].all():
+            raise ValueError("a constraint block mixes kernel rows and others")
+    g_rest = ca.vertcat(*rest_parts) if rest_parts else ca.MX(0, 1)
     ws, ps = ca.SX.sym("w", nw), ca.SX.sym("p", int(p_all.numel()))
     f_s, g_s = ca.Function("rest", [w, p_all], [f, g_rest]).expand()(ws, ps)
     lam_rest = ca.SX.sym("lam", rest.size)

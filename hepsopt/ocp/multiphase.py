@@ -471,7 +471,7 @@ class Transcription:
         self.lbg, self.ubg = np.concatenate(block.lbg), np.concatenate(block.ubg)
         p_all = ca.vertcat(p, *block.fractions, *block.scale_syms, osc)
         self._nlp = {"x": self.w, "p": p_all, "f": objective, "g": self.g}
-        self._derivatives = derivative_functions(self.w, p_all, p, objective, self.g, block.kernels, ocp.n_params,
+        self._derivatives = derivative_functions(self.w, p_all, p, objective, block.g, block.kernels, ocp.n_params,
                                                  ocp.derivative_cache)
         self._solvers: dict[str, ca.Function] = {}
         self._solver("cold")
