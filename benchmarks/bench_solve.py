@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
@@ -62,25 +63,48 @@ def bench(name: str, runs: int) -> dict[str, float]:
 CLI_COLUMNS = ("wall_s", "start_s", "import_s", "guess_s", "build_s", "ipopt_s", "refine_s", "verify_s", "rest_s")
 
 
-def cli_wall(name: str, runs: int) -> dict[str, float]:
-    """Medians over ``runs`` fresh processes of ``python -m hepsopt solve NAME``: wall time and its parts."""
+def _settle(cache: Path, timeout_s: float = 120.0) -> None:
+    """Wait until the background compiler a run left (``build_*`` folders in the kernel cache) is done, so
+    that it does not run beside the next timed run."""
+    t0 = time.perf_counter()
+    while any((cache / "kernels").glob("build_*")) and time.perf_counter() - t0 < timeout_s:
+        time.sleep(0.2)
+
+
+def _cli_once(name: str, cache: Path) -> dict[str, float]:
+    with tempfile.TemporaryDirectory() as tmp:
+        code = ("import json, sys, time; t0 = time.perf_counter(); from hepsopt.cli import main; "
+                "t1 = time.perf_counter(); rc = main(['solve', sys.argv[1], '--out', sys.argv[2]]); "
+                "t2 = time.perf_counter(); print(json.dumps({'import_s': t1 - t0, 'main_s': t2 - t1, 'rc': rc}))")
+        env = {**os.environ, "HEPSOPT_CACHE_DIR": str(cache), "HEPSOPT_KERNEL_CACHE": "on"}
+        t0 = time.perf_counter()
+        r = subprocess.run([sys.executable, "-c", code, name, tmp], capture_output=True, text=True, env=env)
+        wall = time.perf_counter() - t0
+        if r.returncode != 0:
+            raise SystemExit(f"solve {name} failed: {r.stderr.strip().splitlines()[-1]}")
+        inner = json.loads(r.stdout.strip().splitlines()[-1])
+        timing = json.loads((Path(tmp) / "solution.json").read_text())["timing"]
+    _settle(cache)
+    return {"wall_s": wall, "start_s": wall - inner["import_s"] - inner["main_s"],
+            "import_s": inner["import_s"], "guess_s": timing["guess_s"], "build_s": timing["build_s"],
+            "ipopt_s": timing["solve_s"], "refine_s": timing["refine_s"], "verify_s": timing["verify_s"],
+            "rest_s": inner["main_s"] - timing["total_s"]}
+
+
+def cli_wall(name: str, runs: int, cache: str = "cold") -> dict[str, float]:
+    """Medians over ``runs`` fresh processes of ``python -m hepsopt solve NAME``: wall time and its parts.
+    ``cache``: ``cold`` (every run with an empty kernel cache, as on a fresh machine) or ``warm`` (the
+    kernels compiled by an untimed run first; :mod:`hepsopt.ocp.compiled`)."""
     rows = []
-    for _ in range(runs):
-        with tempfile.TemporaryDirectory() as tmp:
-            code = ("import json, sys, time; t0 = time.perf_counter(); from hepsopt.cli import main; "
-                    "t1 = time.perf_counter(); rc = main(['solve', sys.argv[1], '--out', sys.argv[2]]); "
-                    "t2 = time.perf_counter(); print(json.dumps({'import_s': t1 - t0, 'main_s': t2 - t1, 'rc': rc}))")
-            t0 = time.perf_counter()
-            r = subprocess.run([sys.executable, "-c", code, name, tmp], capture_output=True, text=True)
-            wall = time.perf_counter() - t0
-            if r.returncode != 0:
-                raise SystemExit(f"solve {name} failed: {r.stderr.strip().splitlines()[-1]}")
-            inner = json.loads(r.stdout.strip().splitlines()[-1])
-            timing = json.loads((Path(tmp) / "solution.json").read_text())["timing"]
-        rows.append({"wall_s": wall, "start_s": wall - inner["import_s"] - inner["main_s"],
-                     "import_s": inner["import_s"], "guess_s": timing["guess_s"], "build_s": timing["build_s"],
-                     "ipopt_s": timing["solve_s"], "refine_s": timing["refine_s"], "verify_s": timing["verify_s"],
-                     "rest_s": inner["main_s"] - timing["total_s"]})
+    with tempfile.TemporaryDirectory() as shared:
+        if cache == "warm":
+            _cli_once(name, Path(shared))
+        for _ in range(runs):
+            if cache == "warm":
+                rows.append(_cli_once(name, Path(shared)))
+            else:
+                with tempfile.TemporaryDirectory() as fresh:
+                    rows.append(_cli_once(name, Path(fresh)))
     return {k: statistics.median(r[k] for r in rows) for k in rows[0]}
 
 
@@ -96,12 +120,18 @@ def main() -> None:
         r = bench(name, args.runs)
         print(f"{name:<20} {r['intervals']:>9d} {r['build_s']:>8.3f} {r['solve_s']:>8.3f} {r['iterations']:>5.0f} "
               f"{r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} {r['warm_speedup']:>18.1f}x")
-    print(f"\nCLI `solve` in a fresh process (median of {args.cli_runs}), seconds; target (issue 12): min_time_egress "
-          "< 1.5 s")
-    print(f"{'problem':<20} " + " ".join(f"{c[:-2]:>8}" for c in CLI_COLUMNS))
-    for name in args.problems:
-        c = cli_wall(name, args.cli_runs)
-        print(f"{name:<20} " + " ".join(f"{c[k]:>8.2f}" for k in CLI_COLUMNS))
+    print_cli_table(args.problems, args.cli_runs)
+
+
+def print_cli_table(problems: list[str], runs: int) -> None:
+    """The CLI timing, with a cold and with a warm kernel cache (targets: 1.5 s and 1.0 s)."""
+    for cache, target in (("cold", 1.5), ("warm", 1.0)):
+        print(f"\nCLI `solve` in a fresh process, {cache} kernel cache (median of {runs}), seconds; target "
+              f"(issue 12): min_time_egress < {target} s")
+        print(f"{'problem':<20} " + " ".join(f"{c[:-2]:>8}" for c in CLI_COLUMNS))
+        for name in problems:
+            c = cli_wall(name, runs, cache)
+            print(f"{name:<20} " + " ".join(f"{c[k]:>8.2f}" for k in CLI_COLUMNS))
 
 
 if __name__ == "__main__":

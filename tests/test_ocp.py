@@ -221,3 +221,32 @@ def test_kernel_derivatives_serve_phases_without_path_rows():
         assert float(ca.mmax(ca.fabs(tr._derivatives["jac_g"](w, p)[1] - jac_ref(w, p)[1]))) < 1e-12
         assert float(ca.mmax(ca.fabs(tr._derivatives["hess_lag"](w, p, 1.0, lam_g) - hess0))) < 1e-12 * max(
             1.0, float(ca.mmax(ca.fabs(hess0))))
+
+
+def test_compiled_kernels_give_the_sx_answer_bit_for_bit(tmp_path, monkeypatch):
+    """The interval derivatives compiled into the kernel cache (:mod:`hepsopt.ocp.compiled`) and loaded by a
+    new solver give the same optimum as CasADi's SX machine, to the last bit, on the same iterations."""
+    import shutil
+
+    from hepsopt.egress import EgressSolver
+    from hepsopt.ocp import compiled
+    from hepsopt.problems import load_problem
+
+    if shutil.which("cc") is None and shutil.which("gcc") is None:
+        pytest.skip("no C compiler")
+    problem = load_problem("paper_transition")
+    monkeypatch.setenv("HEPSOPT_KERNEL_CACHE", "off")
+    reference = EgressSolver(problem).solve(problem.vehicle(), verify=False)
+    monkeypatch.setenv("HEPSOPT_KERNEL_CACHE", "on")
+    monkeypatch.setenv("HEPSOPT_CACHE_DIR", str(tmp_path))
+    first = EgressSolver(problem).solve(problem.vehicle(), verify=False)  # builds SX, queues the compiler
+    compiled.compile_pending()
+    libraries = sorted(p.name for p in (tmp_path / "kernels").glob("*.so"))
+    assert len(libraries) == 4 and sum(n.startswith("interval_transition_") for n in libraries) == 2
+    solver = EgressSolver(problem)
+    again = solver.solve(problem.vehicle(), verify=False)
+    local = next(v for k, v in again.extras["transcription"].ocp.derivative_cache.items() if k[0] != "kernel")
+    assert local.hessian.class_name() == "External"
+    for res in (first, again):
+        assert res.objective == reference.objective and res.iterations == reference.iterations
+        assert np.array_equal(res.nlp.w, reference.nlp.w)

@@ -113,6 +113,7 @@ def run_point(config: SweepConfig, point: dict[str, float], coords: list[float])
 
 def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> PointResult:
     from ..egress import EgressSolver, parameter_vector
+    from ..ocp import compiled
 
     key = point_key(point)
     worker = f"{os.uname().nodename}:{os.getpid()}"
@@ -135,6 +136,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
             # the kept NLPs take this point's own scales (NLP parameters): the point solves as a single
             # solve does, whatever this worker solved before
             res = solver.solve(vehicle, problem, warm=False, start=start)
+            compiled.flush()  # a worker may never exit through atexit: its new kernels go to the compiler now
             if cache is not None:
                 cache.append((z, res))
                 del cache[:-WARM_CACHE]

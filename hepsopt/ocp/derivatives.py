@@ -14,7 +14,8 @@ and the objective are few and small: they are expanded and differentiated as one
 
 The result is the same Jacobian and Hessian (tested against CasADi's own to rounding) built in a
 few tens of milliseconds, independent of the number of intervals; IPOPT gets them as its
-``jac_g``, ``grad_f`` and ``hess_lag`` functions.
+``jac_g``, ``grad_f`` and ``hess_lag`` functions. The interval functions are evaluated compiled
+when the kernel cache holds them (:mod:`hepsopt.ocp.compiled`).
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+
+from . import compiled
 
 
 @dataclass
@@ -101,7 +104,17 @@ def _nonzeros(expr: ca.SX) -> ca.SX:
 
 def local_derivatives(use: KernelRows, n_params: int) -> _LocalDerivatives:
     """The derivatives of one interval's rows with respect to its scaled local variables ``z``, with the
-    parameters ``q = (p, xsc, tsc, fraction)``."""
+    parameters ``q = (p, xsc, tsc, fraction)``: compiled from the kernel cache when it holds them
+    (:mod:`hepsopt.ocp.compiled`), else built as SX functions and queued for compiling."""
+    name = use.kernel.name()
+    key = compiled.cache_key("interval derivatives v1", use.kernel.serialize(), str(n_params),
+                             repr(tuple(float(c) for c in use.control_scale)), str(use.nx), str(use.nu),
+                             str(use.degree))
+    jac_f, hess_f, arrays = (compiled.load(f"{name}_jac", key), compiled.load(f"{name}_hess", key),
+                             compiled.load_arrays(key))
+    if jac_f is not None and hess_f is not None and arrays is not None:
+        return _LocalDerivatives(jac_f, hess_f, arrays["jac_rows"], arrays["jac_cols"], arrays["hess_rows"],
+                                 arrays["hess_cols"])
     k, nx, nu = use.degree, use.nx, use.nu
     z = ca.SX.sym("z", use.n_local)
     q = ca.SX.sym("q", n_params + nx + 2)
@@ -115,10 +128,15 @@ def local_derivatives(use: KernelRows, n_params: int) -> _LocalDerivatives:
     hess = ca.triu(ca.hessian(ca.dot(lam, rows), z)[0])
     jr, jc = jac.sparsity().get_triplet()
     hr, hc = hess.sparsity().get_triplet()
-    return _LocalDerivatives(
-        ca.Function("interval_jac", [z, q], [ca.cse(_nonzeros(jac))]),
-        ca.Function("interval_hess", [z, q, lam], [ca.cse(_nonzeros(hess))]),
+    local = _LocalDerivatives(
+        ca.Function(f"{name}_jac", [z, q], [ca.cse(_nonzeros(jac))]),
+        ca.Function(f"{name}_hess", [z, q, lam], [ca.cse(_nonzeros(hess))]),
         np.asarray(jr, int), np.asarray(jc, int), np.asarray(hr, int), np.asarray(hc, int))
+    compiled.save_arrays(key, jac_rows=local.jac_rows, jac_cols=local.jac_cols, hess_rows=local.hess_rows,
+                         hess_cols=local.hess_cols)
+    compiled.schedule(local.jacobian, key)
+    compiled.schedule(local.hessian, key)
+    return local
 
 
 def _sparse(nrow: int, ncol: int, rows: np.ndarray, cols: np.ndarray) -> tuple[ca.Sparsity, np.ndarray]:
