@@ -14,15 +14,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
-from pathlib import Path
 
-from bench_solve import _settle, print_cli_table  # the same fresh-process CLI timing as bench_solve.py
+from bench_solve import kernel_cache, print_cli_table  # the cache set-up and CLI timing of bench_solve.py
 
 from hepsopt.api import run_doe
 from hepsopt.doe import grid_design, parse_vary
@@ -75,18 +71,6 @@ def rebuild_vs_resolve(name: str, n: int) -> tuple[float, float, float]:
     return out[0], out[1], out[2]
 
 
-def _kernel_cache(mode: str, name: str, folder: str) -> None:
-    """Set this process's (and its workers') kernel cache: ``cold`` off (SX kernels, as a fresh clone
-    runs), ``warm`` in ``folder``, compiled first by an untimed solve of ``name``."""
-    if mode == "cold":
-        os.environ["HEPSOPT_KERNEL_CACHE"] = "off"
-        return
-    os.environ.update({"HEPSOPT_KERNEL_CACHE": "on", "HEPSOPT_CACHE_DIR": folder})
-    with tempfile.TemporaryDirectory() as out:
-        subprocess.run([sys.executable, "-m", "hepsopt", "solve", name, "--out", out], capture_output=True, check=True)
-    _settle(Path(folder))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("problems", nargs="*", default=["paper_transition", "min_time_egress"])
@@ -96,21 +80,15 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{'problem':<18} {'kernels':>7} {'pts/s 1 worker':>15} {'pts/s 2 workers':>16} {'2w/1w':>6} "
           f"{'rebuild s/pt':>13} {'re-solve s/pt':>14} {'speed-up':>9} {'warm s/pt':>10} {'speed-up':>9}  statuses")
-    saved = {k: os.environ.get(k) for k in ("HEPSOPT_KERNEL_CACHE", "HEPSOPT_CACHE_DIR")}
     for name in args.problems:
         for mode in ("cold", "warm"):
             with tempfile.TemporaryDirectory() as folder:
-                _kernel_cache(mode, name, folder)
+                kernel_cache(mode, name, folder)
                 r1, c1 = sweep_rate(name, args.points, 1)
                 r2, _ = sweep_rate(name, args.points, 2)
                 rb, rs, rw = rebuild_vs_resolve(name, args.rebuild_points)
                 print(f"{name:<18} {mode:>7} {r1:>15.2f} {r2:>16.2f} {r2 / r1:>6.2f} {rb:>13.2f} {rs:>14.3f} "
                       f"{rb / rs:>8.1f}x {rw:>10.3f} {rb / rw:>8.1f}x  {c1}")
-    for k, v in saved.items():
-        if v is None:
-            os.environ.pop(k, None)
-        else:
-            os.environ[k] = v
     print("\ntarget (issue 12): >= 10 points/s for paper_transition on 2 workers")
     print_cli_table(args.problems, args.cli_runs)
 

@@ -71,6 +71,18 @@ def _settle(cache: Path, timeout_s: float = 120.0) -> None:
         time.sleep(0.2)
 
 
+def kernel_cache(mode: str, name: str, folder: str) -> None:
+    """Set this process's (and its workers') kernel cache: ``cold`` off (SX kernels, as a fresh clone
+    runs), ``warm`` in ``folder``, compiled first by an untimed solve of ``name``."""
+    if mode == "cold":
+        os.environ["HEPSOPT_KERNEL_CACHE"] = "off"
+        return
+    os.environ.update({"HEPSOPT_KERNEL_CACHE": "on", "HEPSOPT_CACHE_DIR": folder})
+    with tempfile.TemporaryDirectory() as out:
+        subprocess.run([sys.executable, "-m", "hepsopt", "solve", name, "--out", out], capture_output=True, check=True)
+    _settle(Path(folder))
+
+
 def _cli_once(name: str, cache: Path) -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         code = ("import json, sys, time; t0 = time.perf_counter(); from hepsopt.cli import main; "
@@ -114,12 +126,16 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--cli-runs", type=int, default=3)
     args = parser.parse_args()
-    print(f"{'problem':<20} {'intervals':>9} {'build s':>8} {'solve s':>8} {'iter':>5} {'warm s':>8} "
+    print(f"{'problem':<20} {'kernels':>7} {'intervals':>9} {'build s':>8} {'solve s':>8} {'iter':>5} {'warm s':>8} "
           f"{'w.iter':>6} {'(build+solve)/warm':>19}")
     for name in args.problems:
-        r = bench(name, args.runs)
-        print(f"{name:<20} {r['intervals']:>9d} {r['build_s']:>8.3f} {r['solve_s']:>8.3f} {r['iterations']:>5.0f} "
-              f"{r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} {r['warm_speedup']:>18.1f}x")
+        for mode in ("cold", "warm"):
+            with tempfile.TemporaryDirectory() as folder:
+                kernel_cache(mode, name, folder)
+                r = bench(name, args.runs)
+            print(f"{name:<20} {mode:>7} {r['intervals']:>9d} {r['build_s']:>8.3f} {r['solve_s']:>8.3f} "
+                  f"{r['iterations']:>5.0f} {r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} "
+                  f"{r['warm_speedup']:>18.1f}x")
     print_cli_table(args.problems, args.cli_runs)
 
 
