@@ -20,7 +20,9 @@ when the kernel cache holds them (:mod:`hepsopt.ocp.compiled`).
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -96,6 +98,11 @@ class _LocalDerivatives:
     hess_cols: np.ndarray
 
 
+#: this module's own source, in every kernel-cache key: a change to how the derivatives are built
+#: (their variables' order, their nonzeros) makes new files instead of loading stale ones
+_SOURCE_DIGEST = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()
+
+
 def _nonzeros(expr: ca.SX) -> ca.SX:
     """The nonzeros of a sparse SX matrix as a column, in CasADi's (column-major) order."""
     nz = expr.nonzeros()
@@ -107,7 +114,7 @@ def local_derivatives(use: KernelRows, n_params: int) -> _LocalDerivatives:
     parameters ``q = (p, xsc, tsc, fraction)``: compiled from the kernel cache when it holds them
     (:mod:`hepsopt.ocp.compiled`), else built as SX functions and queued for compiling."""
     name = use.kernel.name()
-    key = compiled.cache_key("interval derivatives v1", use.kernel.serialize(), str(n_params),
+    key = compiled.cache_key(_SOURCE_DIGEST, use.kernel.serialize(), str(n_params),
                              repr(tuple(float(c) for c in use.control_scale)), str(use.nx), str(use.nu),
                              str(use.degree))
     jac_f, hess_f, arrays = (compiled.load(f"{name}_jac", key), compiled.load(f"{name}_hess", key),
