@@ -26,7 +26,7 @@ from typing import Any
 
 #: the figures of :data:`hepsopt.plots.SOLUTION_FIGURES` each of the two drawing processes takes (by
 #: measured drawing time, about equal halves)
-SHARES = ((1, 4), (0, 2, 3))
+SHARES = ((1, 0), (2, 3, 4))
 
 
 def _send(fd: int, obj: Any) -> None:
