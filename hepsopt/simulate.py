@@ -21,6 +21,7 @@ import numpy as np
 
 from . import phases
 from .errors import InputError
+from .ocp import compiled
 from .physics import thermal, validity
 from .physics.options import ModelOptions
 from .physics.smooth import smax
@@ -182,25 +183,34 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     (``t_emerged`` when the hull leaves the water on a slipway).
     """
     rhs, env, xdot_f, closed, names = phase_functions(phase, options, eps)
+    # the functions evaluated at every step, compiled where the kernel cache holds them (the same
+    # numbers bit for bit: hepsopt.ocp.compiled)
+    rhs, closed = compiled.cached(rhs), compiled.cached(closed)
     p = parameter_vector(vehicle, angle_rad)
     fused = batched = None
     if isinstance(control, ControlLaw):
         fused, batched = _closed_loop(phase, options, eps, control.function)
+        fused = compiled.cached(fused)
         q = np.asarray(control.params, dtype=float)
+
+    # the constant arguments converted once: a numpy vector of 80 entries costs more to pass than the
+    # right-hand side costs to evaluate
+    p_dm = ca.DM(p)
+    q_dm = ca.DM(q) if fused is not None else None
 
     def law(t: float, x: np.ndarray) -> np.ndarray:
         if batched is not None:
-            return np.asarray(batched(x, q)).ravel()
+            return np.asarray(batched(x, q_dm)).ravel()
         if control is not None:
             return np.asarray(control(t, x), dtype=float)  # type: ignore[operator]
-        return np.asarray(env(x, p)).ravel()
+        return np.asarray(env(x, p_dm)).ravel()
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
         if fused is not None:
-            return np.asarray(fused(x, p, q)).ravel()
+            return np.asarray(fused(x, p_dm, q_dm)).ravel()
         if control is None:
-            return np.asarray(closed(x, p)).ravel()
-        return np.asarray(xdot_f(x, law(t, x), p)).ravel()
+            return np.asarray(closed(x, p_dm)).ravel()
+        return np.asarray(xdot_f(x, law(t, x), p_dm)).ravel()
 
     events: list[Callable[..., float]] = []
     labels: list[str] = []
@@ -226,7 +236,7 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
         d_index = names.index("draft")
 
         def emerged(t: float, x: np.ndarray) -> float:
-            return float(np.asarray(rhs(x, law(t, x), p)[1])[d_index, 0]) - 1e-9
+            return float(np.asarray(rhs(x, law(t, x), p_dm)[1])[d_index, 0]) - 1e-9
         emerged.terminal, emerged.direction = False, -1  # type: ignore[attr-defined]
         events.append(emerged)
         labels.append("t_emerged")

@@ -224,8 +224,9 @@ def test_kernel_derivatives_serve_phases_without_path_rows():
 
 
 def test_compiled_kernels_give_the_sx_answer_bit_for_bit(tmp_path, monkeypatch):
-    """The interval derivatives compiled into the kernel cache (:mod:`hepsopt.ocp.compiled`) and loaded by a
-    new solver give the same optimum as CasADi's SX machine, to the last bit, on the same iterations."""
+    """The interval derivatives and the simulator's right-hand sides compiled into the kernel cache
+    (:mod:`hepsopt.ocp.compiled`) and loaded by a new solver give the same envelope run and the same
+    optimum as CasADi's SX machine, to the last bit, on the same iterations."""
     import shutil
 
     from hepsopt.egress import EgressSolver
@@ -242,7 +243,10 @@ def test_compiled_kernels_give_the_sx_answer_bit_for_bit(tmp_path, monkeypatch):
     first = EgressSolver(problem).solve(problem.vehicle(), verify=False)  # builds SX, queues the compiler
     compiled.compile_pending()
     libraries = sorted(p.name for p in (tmp_path / "kernels").glob("*.so"))
-    assert len(libraries) == 4 and sum(n.startswith("interval_transition_") for n in libraries) == 2
+    # the two phases' Jacobian and Hessian, and the simulator's closed loops of the envelope law
+    assert sum(n.startswith("interval_") for n in libraries) == 4
+    assert sum(n.startswith("interval_transition_") for n in libraries) == 2
+    assert any("_closed_law_" in n for n in libraries)
     solver = EgressSolver(problem)
     again = solver.solve(problem.vehicle(), verify=False)
     local = next(v for k, v in again.extras["transcription"].ocp.derivative_cache.items() if k[0] != "kernel")
@@ -250,3 +254,4 @@ def test_compiled_kernels_give_the_sx_answer_bit_for_bit(tmp_path, monkeypatch):
     for res in (first, again):
         assert res.objective == reference.objective and res.iterations == reference.iterations
         assert np.array_equal(res.nlp.w, reference.nlp.w)
+        assert res.envelope_time_s == reference.envelope_time_s

@@ -25,6 +25,7 @@ off; ``HEPSOPT_CACHE_DIR`` moves it.
 from __future__ import annotations
 
 import atexit
+import functools
 import hashlib
 import json
 import os
@@ -53,7 +54,9 @@ def cache_dir() -> Path | None:
     return Path(root) / "kernels"
 
 
+@functools.lru_cache(maxsize=1)
 def _compiler() -> str | None:
+    """The C compiler (``$CC``, ``cc`` or ``gcc``), looked up once."""
     return shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
 
 
@@ -151,9 +154,29 @@ def flush(wait: bool = False) -> None:
                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
 
 
+_resolved: dict[ca.Function, ca.Function] = {}
+
+
+def cached(function: ca.Function) -> ca.Function:
+    """``function``'s compiled twin when the cache holds it, else ``function`` itself, queued for
+    compiling (:func:`schedule`): for a numeric function evaluated many times (the simulator's
+    right-hand side). Remembered per function for this process."""
+    if cache_dir() is None:
+        return function
+    if function not in _resolved:
+        key = cache_key("function", function.serialize())
+        loaded = load(function.name(), key)
+        if loaded is None:
+            schedule(function, key)
+        _resolved[function] = loaded if loaded is not None else function
+    return _resolved[function]
+
+
 def compile_pending() -> None:
-    """Compile every queued function now and wait (tests, benchmarks: a warm cache on demand)."""
+    """Compile every queued function now and wait (tests, benchmarks: a warm cache on demand); the
+    functions :func:`cached` resolved before are looked up again."""
     flush(wait=True)
+    _resolved.clear()
 
 
 def build(work: Path) -> None:
