@@ -21,7 +21,7 @@ import time
 from bench_solve import kernel_cache, print_cli_table  # the cache set-up and CLI timing of bench_solve.py
 
 from hepsopt.api import run_doe
-from hepsopt.doe import grid_design, parse_vary
+from hepsopt.doe import grid_design, parse_vary, point
 from hepsopt.egress import EgressSolver
 from hepsopt.problems import load_problem
 
@@ -84,6 +84,9 @@ def main() -> None:
         for mode in ("cold", "warm"):
             with tempfile.TemporaryDirectory() as folder:
                 kernel_cache(mode, name, folder)
+                # a one-worker sweep runs in this process: forget the solvers the other mode's sweep kept
+                point._STATE.solvers.clear()
+                point._STATE.solved.clear()
                 r1, c1 = sweep_rate(name, args.points, 1)
                 r2, _ = sweep_rate(name, args.points, 2)
                 rb, rs, rw = rebuild_vs_resolve(name, args.rebuild_points)
