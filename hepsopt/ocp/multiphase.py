@@ -314,8 +314,8 @@ def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0
         us.append(u)
         ts.append(duration)
         # every row of an interval from one kernel (an SX function with its own common subexpressions),
-        # mapped over the intervals: the NLP is expanded to SX from these, so it is built in a fraction
-        # of the time a global cse over the flat graph took, and evaluates as fast
+        # mapped over the intervals; IPOPT's derivatives come from the kernel's own (ocp/derivatives.py),
+        # so the NLP is never expanded or differentiated whole (the co-design's still is)
         scheme = radau_scheme(k)
         n = mesh.intervals
         # the points between: the interval's start and the midpoints of its collocation points
