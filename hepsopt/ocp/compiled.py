@@ -122,8 +122,6 @@ def schedule(function: ca.Function, key: str | None) -> None:
     """Queue ``function`` to be compiled into the cache under ``key`` when this process exits."""
     if key is None:
         return
-    if not _pending:
-        atexit.register(flush)
     _pending.append((function, _path(function.name(), key, ".so")))
 
 
@@ -200,3 +198,5 @@ def build(work: Path) -> None:
 
 if __name__ == "__main__":  # the detached compiler process
     build(Path(sys.argv[1]))
+else:
+    atexit.register(flush)  # what this process queued goes to the compiler when it exits

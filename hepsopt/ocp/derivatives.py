@@ -114,9 +114,9 @@ def local_derivatives(use: KernelRows, n_params: int) -> _LocalDerivatives:
     parameters ``q = (p, xsc, tsc, fraction)``: compiled from the kernel cache when it holds them
     (:mod:`hepsopt.ocp.compiled`), else built as SX functions and queued for compiling."""
     name = use.kernel.name()
-    key = compiled.cache_key(_SOURCE_DIGEST, use.kernel.serialize(), str(n_params),
-                             repr(tuple(float(c) for c in use.control_scale)), str(use.nx), str(use.nu),
-                             str(use.degree))
+    key = None if compiled.cache_dir() is None else compiled.cache_key(
+        _SOURCE_DIGEST, use.kernel.serialize(), str(n_params), repr(tuple(float(c) for c in use.control_scale)),
+        str(use.nx), str(use.nu), str(use.degree))
     jac_f, hess_f, arrays = (compiled.load(f"{name}_jac", key), compiled.load(f"{name}_hess", key),
                              compiled.load_arrays(key))
     if jac_f is not None and hess_f is not None and arrays is not None:
@@ -214,7 +214,7 @@ def derivative_functions(w: ca.MX, p_all: ca.MX, p: ca.MX, f: ca.MX, g_parts: li
     hess_rest = ca.Function("rest_hess", [ws, ps, lf, lam_rest], [_nonzeros(hess_s)])(
         w, p_all, lam_f, lam_g[rest.tolist()] if rest.size else ca.MX(0, 1))
     r, c = jac_s.sparsity().get_triplet()
-    jr.append(rest[np.asarray(r, int)] if len(r) else np.zeros(0, int))
+    jr.append(rest[np.asarray(r, int)])
     jc.append(np.asarray(c, int))
     r, c = hess_s.sparsity().get_triplet()
     hr.append(np.asarray(r, int))
