@@ -19,7 +19,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from . import phases
+from . import integrate, phases
 from .errors import InputError
 from .ocp import compiled
 from .physics import thermal, validity
@@ -167,6 +167,28 @@ def parameter_vector(vehicle: Vehicle, angle_rad: float) -> np.ndarray:
     return np.array([*vehicle.to_vector(), float(angle_rad)])
 
 
+@functools.lru_cache(maxsize=64)
+def _stepper(phase: str, options: ModelOptions, eps: float, law: ca.Function | None
+             ) -> tuple[ca.Function, ca.Function]:
+    """The closed-loop right-hand side ``f(x, a)`` under ``law`` (None: the envelope law) and its
+    Dormand-Prince step (:func:`hepsopt.integrate.step_function`). ``a`` stacks the simulator's
+    parameters, the law's and the event levels [stall speed, end distance, target speed]; the events are
+    [v - stall, s - s_end, v - v_target] and, on the slipway, the draft (m, less 1e-9)."""
+    rhs, env, _, _, names = phase_functions(phase, options, eps)
+    n_p, n_q = len(NAMES) + 1, (law.size1_in(1) if law is not None else 0)
+    x = ca.SX.sym("x", len(STATE_NAMES))
+    a = ca.SX.sym("a", n_p + n_q + 3)
+    p, q, level = a[:n_p], a[n_p:n_p + n_q], a[n_p + n_q:]
+    u = law(ca.vertcat(*[x[i] for i in LAW_STATES[:law.size1_in(0)]]), q) if law is not None else env(x, p)
+    xdot, outs = rhs(x, u, p)
+    g = [x[1] - level[0], x[0] - level[1], x[1] - level[2]]
+    if phase == "transition":
+        g.append(outs[names.index("draft")] - 1e-9)
+    tag = f"{phase}_envelope" if law is None else law.name()
+    f = ca.Function(f"{tag}_closed", [x, a], [xdot])
+    return f, integrate.step_function(f, ca.Function(f"{tag}_events", [x, a], [ca.vertcat(*g)]))
+
+
 def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: float = 0.0, s0: float = 0.0,
              v0: float = 0.0, t_end: float = 60.0, s_end: float | None = None, v_target: float | None = None,
              control: Callable[[float, np.ndarray], np.ndarray] | ControlLaw | None = None, n_out: int = 600,
@@ -178,38 +200,70 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
 
     ``control(t, x) -> [F_wheel, thrust, P_shaft]`` (a callable, or a :class:`ControlLaw`) replaces the
     envelope law (used to replay an optimal solution; ``eps`` is then the optimiser's smoothing).
-    Returns a :class:`Trajectory` sampled at ``n_out`` points plus the end, with ``status`` one of
-    ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events``
-    (``t_emerged`` when the hull leaves the water on a slipway).
+    The envelope law and a :class:`ControlLaw` are integrated by :mod:`hepsopt.integrate` (Dormand-Prince
+    5(4), one CasADi call per step), a Python callable by scipy's DOP853, both to ``rtol``/``atol``.
+    Returns a :class:`Trajectory` sampled at ``n_out`` points plus the integrator's steps, with ``status``
+    one of ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events`` (``t_emerged`` when
+    the hull leaves the water on a slipway).
     """
-    rhs, env, xdot_f, closed, names = phase_functions(phase, options, eps)
-    # the functions evaluated at every step, compiled where the kernel cache holds them (the same
-    # numbers bit for bit: hepsopt.ocp.compiled)
-    rhs, closed = compiled.cached(rhs), compiled.cached(closed)
+    if control is not None and not isinstance(control, ControlLaw):
+        return _simulate_callable(phase, vehicle, options, angle_rad, s0, v0, t_end, s_end, v_target, control,
+                                  n_out, rtol, atol, stall_speed, max_step, eps, theta0)
+    rhs, env, _, _, names = phase_functions(phase, options, eps)
+    rhs = compiled.cached(rhs)
     p = parameter_vector(vehicle, angle_rad)
-    fused = batched = None
-    if isinstance(control, ControlLaw):
-        fused, batched = _closed_loop(phase, options, eps, control.function)
-        fused = compiled.cached(fused)
-        q = np.asarray(control.params, dtype=float)
+    law = control.function if isinstance(control, ControlLaw) else None
+    q = np.asarray(control.params, dtype=float) if isinstance(control, ControlLaw) else np.zeros(0)
+    f, step = _stepper(phase, options, eps, law)
+    f, step = compiled.cached(f), compiled.cached(step)
+    levels = [stall_speed, 0.0 if s_end is None else s_end, 0.0 if v_target is None else v_target]
+    events = [integrate.Event(0, -1)]
+    labels = {0: "stalled"}
+    if s_end is not None:
+        events.append(integrate.Event(1, 1))
+        labels[1] = "distance"
+    if v_target is not None:
+        events.append(integrate.Event(2, 1))
+        labels[2] = "target_speed"
+    if phase == "transition":
+        events.append(integrate.Event(3, -1, terminal=False))
+        labels[3] = "t_emerged"
+    th0 = float(vehicle.initial_winding_temperature) if theta0 is None else float(theta0)
+    x0 = np.array([s0, v0, 0.0, 0.0, th0])
+    try:
+        run = integrate.integrate(step, f, x0, np.concatenate([p, q, levels]), t_end, rtol=rtol, atol=atol,
+                                  max_step=max_step, events=tuple(events))
+    except integrate.IntegrationError as exc:
+        raise RuntimeError(f"integration of the {phase} phase failed: {exc}") from exc
+    found = {labels[i]: float(times[0]) for i, times in run.event_times.items()}
+    status = "time" if run.status == "time" else labels[int(run.status)]
+    t_final = float(run.t[-1])
+    t = np.unique(np.concatenate([np.linspace(0.0, t_final, n_out), run.t]))
+    xs = run.at(t)
+    xs[:, -1] = run.x[:, -1]
+    if law is None:
+        us = np.asarray(env.map(t.size)(xs, np.tile(p[:, None], t.size)))
+    else:
+        _, batched = _closed_loop(phase, options, eps, law)
+        us = np.asarray(batched(xs, np.tile(q[:, None], t.size)))
+    outs = np.asarray(rhs.map(t.size)(xs, us, np.tile(p[:, None], t.size))[1])
+    return Trajectory(phase=phase, t=t, states={n: xs[i] for i, n in enumerate(STATE_NAMES)},
+                      outputs={n: outs[i] for i, n in enumerate(names)}, status=status, events=found)
 
-    # the constant arguments converted once: a numpy vector of 80 entries costs more to pass than the
-    # right-hand side costs to evaluate
-    p_dm = ca.DM(p)
-    q_dm = ca.DM(q) if fused is not None else None
+
+def _simulate_callable(phase: str, vehicle: Vehicle, options: ModelOptions, angle_rad: float, s0: float,
+                       v0: float, t_end: float, s_end: float | None, v_target: float | None,
+                       control: Callable[[float, np.ndarray], np.ndarray], n_out: int, rtol: float, atol: float,
+                       stall_speed: float, max_step: float, eps: float, theta0: float | None) -> Trajectory:
+    """:func:`simulate` under a Python control law, by scipy's DOP853 with events."""
+    rhs, _, xdot_f, _, names = phase_functions(phase, options, eps)
+    rhs = compiled.cached(rhs)
+    p_dm = ca.DM(parameter_vector(vehicle, angle_rad))
 
     def law(t: float, x: np.ndarray) -> np.ndarray:
-        if batched is not None:
-            return np.asarray(batched(x, q_dm)).ravel()
-        if control is not None:
-            return np.asarray(control(t, x), dtype=float)  # type: ignore[operator]
-        return np.asarray(env(x, p_dm)).ravel()
+        return np.asarray(control(t, x), dtype=float)
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
-        if fused is not None:
-            return np.asarray(fused(x, p_dm, q_dm)).ravel()
-        if control is None:
-            return np.asarray(closed(x, p_dm)).ravel()
         return np.asarray(xdot_f(x, law(t, x), p_dm)).ravel()
 
     events: list[Callable[..., float]] = []
@@ -260,12 +314,7 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     t = np.unique(np.concatenate([np.linspace(0.0, t_final, n_out), sol.t]))
     xs = sol.sol(t)
     xs[:, -1] = sol.y[:, -1]
-    if control is None:
-        us = np.asarray(env.map(t.size)(xs, np.tile(p[:, None], t.size)))
-    elif batched is not None:
-        us = np.asarray(batched(xs, np.tile(q[:, None], t.size)))
-    else:
-        us = np.column_stack([law(ti, xs[:, i]) for i, ti in enumerate(t)])
-    outs = np.asarray(rhs.map(t.size)(xs, us, np.tile(p[:, None], t.size))[1])
+    us = np.column_stack([law(ti, xs[:, i]) for i, ti in enumerate(t)])
+    outs = np.asarray(rhs.map(t.size)(xs, us, np.tile(np.asarray(p_dm), (1, t.size)))[1])
     return Trajectory(phase=phase, t=t, states={n: xs[i] for i, n in enumerate(STATE_NAMES)},
                       outputs={n: outs[i] for i, n in enumerate(names)}, status=status, events=found)

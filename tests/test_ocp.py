@@ -243,10 +243,10 @@ def test_compiled_kernels_give_the_sx_answer_bit_for_bit(tmp_path, monkeypatch):
     first = EgressSolver(problem).solve(problem.vehicle(), verify=False)  # builds SX, queues the compiler
     compiled.compile_pending()
     libraries = sorted(p.name for p in (tmp_path / "kernels").glob("*.so"))
-    # the two phases' Jacobian and Hessian, and the simulator's closed loops of the envelope law
+    # the two phases' Jacobian and Hessian, and the simulator's steps under the envelope law
     assert sum(n.startswith("interval_") for n in libraries) == 4
     assert sum(n.startswith("interval_transition_") for n in libraries) == 2
-    assert any("_closed_law_" in n for n in libraries)
+    assert any("_closed_dp5_" in n for n in libraries)  # the simulator's Dormand-Prince step
     solver = EgressSolver(problem)
     again = solver.solve(problem.vehicle(), verify=False)
     local = next(v for k, v in again.extras["transcription"].ocp.derivative_cache.items() if k[0] != "kernel")

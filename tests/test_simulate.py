@@ -79,13 +79,15 @@ def test_replaying_a_control_function_equals_the_envelope(vehicle):
 
     _, env_f, _, _, _ = phase_functions("land", CONSISTENT)
     p = parameter_vector(vehicle, 0.0)
+    # the envelope by hepsopt.integrate, the callback by scipy's DOP853: two methods to rtol 1e-9
     again = simulate("land", vehicle, CONSISTENT, t_end=10.0, control=lambda t, x: np.asarray(env_f(x, p)).ravel())
     assert again.v[-1] == pytest.approx(env.v[-1], rel=1e-8)
 
 
 def test_a_casadi_control_law_equals_the_same_law_as_a_callback(vehicle):
-    """The fused ControlLaw path (one Function call per right-hand side) integrates the same law as the
-    Python callback, on the slipway with its emergence event."""
+    """The fused ControlLaw path (one CasADi call per Dormand-Prince step) integrates the same law as the
+    Python callback (scipy's DOP853), on the slipway with its emergence event: two methods, tight
+    tolerances, the same trajectory."""
     import casadi as ca
 
     from hepsopt.simulate import ControlLaw, parameter_vector, phase_functions
@@ -96,12 +98,15 @@ def test_a_casadi_control_law_equals_the_same_law_as_a_callback(vehicle):
     q = ca.SX.sym("q", p.size)
     # 70 % of the envelope (of a cool winding: theta = 0.5)
     seventy = ca.Function("seventy", [x3, q], [0.7 * env_f(ca.vertcat(x3, 0.0, 0.5), q)])
-    kw = {"angle_rad": 5 * DEG, "v0": 0.5, "s_end": 2.0, "t_end": 30.0}
+    kw = {"angle_rad": 5 * DEG, "v0": 0.5, "s_end": 2.0, "t_end": 30.0, "rtol": 1e-12, "atol": 1e-13}
     fused = simulate("transition", vehicle, CONSISTENT, control=ControlLaw(seventy, p), **kw)
     callback = simulate("transition", vehicle, CONSISTENT,
                         control=lambda t, x: np.asarray(seventy(x[:3], p)).ravel(), **kw)
     full = simulate("transition", vehicle, CONSISTENT, **kw)
     assert fused.status == callback.status == "distance"
-    assert fused.t[-1] == pytest.approx(callback.t[-1], rel=1e-9)
-    assert fused.outputs["F_wheel"] == pytest.approx(callback.outputs["F_wheel"], rel=1e-9)
+    assert fused.t[-1] == pytest.approx(callback.t[-1], rel=1e-10)
+    assert fused.events.keys() == callback.events.keys()
+    for name in ("v", "E_batt", "W_prop"):
+        assert fused.states[name][-1] == pytest.approx(callback.states[name][-1], rel=1e-9)
+    assert fused.outputs["F_wheel"][-1] == pytest.approx(callback.outputs["F_wheel"][-1], rel=1e-9)
     assert fused.t[-1] > full.t[-1] * 1.1  # less push is slower: the law really was applied

@@ -164,6 +164,10 @@ DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-5, "acceptable_iter": 5, "acc
 #: a start from a good primal guess without multipliers (a refined mesh, a nearby parameter)
 PRIMAL_IPOPT = {"mu_init": 1e-5, "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8,
                 "slack_bound_frac": 1e-8}
+#: the retry of a failed start: the same start without IPOPT's gradient-based scaling of the NLP (a
+#: refinement pass that ends in IPOPT's restoration phase from a start within 1e-5 of the optimum,
+#: measured at 8 and 10 deg with mu = 0.6, converges so in 44 iterations)
+UNSCALED_IPOPT = {"nlp_scaling_method": "none"}
 #: a start from a previous solution with its multipliers (same mesh)
 WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
               "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
@@ -173,11 +177,12 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
 def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], mode: str,
                  derivatives: dict[str, ca.Function] | None = None) -> ca.Function:
     """An IPOPT instance of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
-    :data:`PRIMAL_IPOPT`) or ``warm`` (with multipliers: :data:`WARM_IPOPT`). ``derivatives``: IPOPT's
+    :data:`PRIMAL_IPOPT`), ``warm`` (with multipliers: :data:`WARM_IPOPT`) or ``unscaled`` (the retry of a
+    failed cold start: :data:`UNSCALED_IPOPT`). ``derivatives``: IPOPT's
     ``grad_f``, ``jac_g`` and ``hess_lag`` (:func:`hepsopt.ocp.derivatives.derivative_functions`);
     without them the NLP is expanded to SX and CasADi differentiates it."""
     ipopt = dict(ipopt_options)
-    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT}[mode])
+    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[mode])
     opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
     if derivatives is not None:
         opts.update(structured_options(derivatives))
@@ -554,13 +559,13 @@ class Transcription:
 
     # --- solving ----------------------------------------------------------------------------------
     def solve(self, params: np.ndarray, guess: Guess | Solution | None, warm_from: NLPResult | None = None,
-              primal: bool = False) -> NLPResult:
+              primal: bool = False, mode: str | None = None) -> NLPResult:
         """Solve at parameter vector ``params`` from a guess.
 
         ``warm_from``: start with that result's multipliers (an NLP of the same shape), and from its
         variables when ``guess`` is None; ``primal``: the guess is close to the solution (small initial
-        barrier, no push away from the bounds). Each start mode has its own IPOPT instance, built on
-        first use.
+        barrier, no push away from the bounds); ``mode``: an IPOPT start mode of :func:`ipopt_solver` by
+        name instead. Each start mode has its own IPOPT instance, built on first use.
         """
         if guess is None and warm_from is None:
             raise ValueError("a guess or a result to warm-start from")
@@ -569,7 +574,7 @@ class Transcription:
         w0 = self.pack(guess) if guess is not None else warm_from.w  # type: ignore[union-attr]
         args: dict[str, Any] = {"x0": w0, "p": self.nlp_parameters(params), "lbx": self.lbw, "ubx": self.ubw,
                                 "lbg": self.lbg, "ubg": self.ubg}
-        mode = "primal" if primal else "cold"
+        mode = mode or ("primal" if primal else "cold")
         if warm_from is not None:
             args["lam_x0"], args["lam_g0"] = warm_from.lam_x, warm_from.lam_g
             mode = "warm"

@@ -218,10 +218,12 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
     onto it, in IPOPT's default mode: fewer iterations than the small-barrier primal mode (25 against
     313 from the optimum of ``paper_transition``), and fewer than from the last solution on the same
     shape at a neighbouring parameter with its multipliers (7.4 s against 11.7 s of IPOPT over 12 points
-    of a sweep). The meshes depend only on the solutions, so the same problem at the same parameters refines
-    the same way whatever the start (where the NLP has one optimum). Returns the
-    final transcription (its solver reusable), the final result, the passes and the final interval
-    errors. Stops early if a solve fails (the caller inspects ``result.success``).
+    of a sweep). A pass whose solve fails is solved once more from the same start without IPOPT's NLP
+    scaling (``unscaled``; its iterations and time include the failed attempt's). The meshes depend only
+    on the solutions, so the same problem at the same parameters refines the same way whatever the start
+    (where the NLP has one optimum). Returns the final transcription (its solver reusable), the final
+    result, the passes and the final interval errors. Stops early if a solve fails (the caller inspects
+    ``result.success``).
     """
     passes: list[RefinementPass] = []
     if cache is None:  # a cache for this call only: every new mesh is built
@@ -250,6 +252,13 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         scaled, build_s = cache.get(new_meshes)
         current = scaled.with_scales(current.scales, current.objective_scale)  # the point's scales, not the cache's
         result = current.solve(params, previous)
+        if not result.success:
+            # IPOPT's path from a start this close to the optimum is fragile (a difference of 1e-9 in the
+            # start decides between 48 iterations and its restoration phase failing): once more, unscaled
+            failed = result
+            result = current.solve(params, previous, mode="unscaled")
+            result.iterations += failed.iterations
+            result.solve_s += failed.solve_s
     return current, result, passes, errs
 
 
