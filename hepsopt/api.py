@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -16,9 +17,10 @@ if TYPE_CHECKING:  # the sweep machinery is imported by run_doe, not by a solve
 
 def solve_problem(name_or_path: str | Problem, vehicle_path: str | Path | None = None,
                   values: dict[str, float] | None = None, model: str | None = None,
+                  on_outputs: Callable[[list[dict]], None] | None = None,
                   ) -> tuple[Problem, Vehicle, SolveResult, str]:
     """Load a problem (or take a loaded one), apply ``values`` (problem or vehicle parameters by TOML
-    name), solve and verify.
+    name), solve and verify. ``on_outputs``: see :meth:`hepsopt.egress.EgressSolver.solve`.
 
     Returns (problem, vehicle, result, model name). Raises :class:`hepsopt.errors.InfeasibleError` with the
     binding limit when there is no solution, :class:`hepsopt.errors.SolverError` when IPOPT fails.
@@ -29,7 +31,7 @@ def solve_problem(name_or_path: str | Problem, vehicle_path: str | Path | None =
     vehicle = problem.vehicle(vehicle_path)
     model_name = model or problem.model
     solver = EgressSolver(problem, problem.options(model_name))
-    result = solver.solve(vehicle)
+    result = solver.solve(vehicle, on_outputs=on_outputs)
     return problem, vehicle, result, model_name
 
 

@@ -98,9 +98,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
     out = _out_dir(args, "solve", loaded.name)
     _note_vehicle(args.vehicle or loaded.vehicle_path)
     with FigurePool() as figures:  # matplotlib is imported by a child process while this one solves
-        problem, vehicle, result, model = solve_problem(loaded, vehicle_path=args.vehicle, model=args.model)
+        # the children draw from the moment the outputs exist, while this process verifies and writes
+        problem, vehicle, result, model = solve_problem(
+            loaded, vehicle_path=args.vehicle, model=args.model,
+            on_outputs=lambda outputs: figures.submit(outputs, loaded.phases, out, loaded.name))
         paths = write_solution(result, problem, vehicle, model, out)
-        paths += figures.draw(result.outputs, problem.phases, out, problem.name)
+        paths += figures.collect()
     for ps in result.passes:
         corners = f", {ps.corners} corner intervals" if ps.corners else ""
         print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}{corners}, "

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -289,7 +290,8 @@ class EgressSolver:
 
     def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
               refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None,
-              guess: Solution | None = None) -> SolveResult:
+              guess: Solution | None = None,
+              on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None) -> SolveResult:
         """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
 
         By default every call starts like ``hepsopt solve``, from the full-envelope law, so its answer
@@ -302,13 +304,16 @@ class EgressSolver:
         then need not get up (near the edge of feasibility an optimal control climbs where the envelope
         law, a sub-optimal one, stalls); the scales are then the guess's. Raises :class:`InfeasibleError`
         (with the binding limit) or :class:`SolverError`; Ctrl-C raises :class:`KeyboardInterrupt`,
-        never a solver failure (:func:`hepsopt.interrupt.guard`).
+        never a solver failure (:func:`hepsopt.interrupt.guard`). ``on_outputs``: called with the optimal
+        solution's output series (:attr:`SolveResult.outputs`) as soon as they exist, before the
+        verification (``solve`` starts drawing its figures there).
         """
         with interrupt.guard():
-            return self._solve(vehicle, problem, warm, verify, refine, start, envelope, guess)
+            return self._solve(vehicle, problem, warm, verify, refine, start, envelope, guess, on_outputs)
 
     def _solve(self, vehicle: Vehicle, problem: Problem | None, warm: bool, verify: bool, refine: bool,
-               start: SolveResult | None, envelope: bool | None, guess: Solution | None = None) -> SolveResult:
+               start: SolveResult | None, envelope: bool | None, guess: Solution | None = None,
+               on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None) -> SolveResult:
         problem = problem or self.problem
         p = parameter_vector(vehicle, problem)
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
@@ -340,7 +345,7 @@ class EgressSolver:
                 if self._bounded is None:
                     self._bounded = EgressSolver(self.problem, self.options, self.time_limit_s, thermal_bound=True)
                 return self._bounded._solve(vehicle, problem, warm, verify, refine, None, envelope,
-                                            _with_winding(guess, self._bounded, vehicle, p))
+                                            _with_winding(guess, self._bounded, vehicle, p), on_outputs)
         if run is not None:
             # scaled from this point's envelope run, every time: the scales are NLP parameters, so a kept
             # NLP solves this point as a fresh one would, whatever it was built at
@@ -389,6 +394,8 @@ class EgressSolver:
         outputs = [self.phase_outputs(k, sol, p) for k in range(len(self.phases))]
         if "theta" not in self.states:  # reported: the winding temperature along the solution
             add_winding(outputs, vehicle)
+        if on_outputs is not None:
+            on_outputs(outputs)
         verification: dict[str, Any] = {}
         if verify:
             t2 = time.perf_counter()

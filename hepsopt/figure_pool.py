@@ -7,7 +7,8 @@ the solution is there, :meth:`FigurePool.draw` sends it the outputs; the child f
 already has matplotlib loaded, and the two draw their share of :data:`hepsopt.plots.SOLUTION_FIGURES`
 in parallel. The figures are the same files the serial path writes. Where ``fork`` is missing, or a
 child fails, the parent draws them itself; closing the pool (also on an error or Ctrl-C) ends the
-children.
+children. :meth:`FigurePool.submit` hands the job over as soon as the outputs exist (``solve`` does so
+before its verification and before writing ``solution.json``) and :meth:`FigurePool.collect` waits.
 """
 
 from __future__ import annotations
@@ -116,6 +117,7 @@ class FigurePool:
     def __init__(self, parallel: bool = True, timeout_s: float = 120.0):
         self.pid: int | None = None
         self.timeout_s = timeout_s
+        self._job: dict[str, Any] | None = None
         self._jobs = self._results = -1
         if parallel and hasattr(os, "fork") and (os.cpu_count() or 1) > 1 and threading.active_count() == 1:
             jobs_r, jobs_w = os.pipe()
@@ -140,12 +142,24 @@ class FigurePool:
     def __exit__(self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None) -> None:
         self.close()
 
-    def draw(self, outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
-        """Every solution figure in ``out``: by the children if they are there, else here."""
+    def submit(self, outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> None:
+        """Hand the children the figures to draw in ``out`` (at once: this process goes on with its own
+        work, the verification and ``solution.json``, while they draw); :meth:`collect` waits for them."""
+        self._job = {"outputs": outputs, "phases": tuple(phase_names), "out": str(out), "title": title}
         if self.pid is not None:
-            job = {"outputs": outputs, "phases": tuple(phase_names), "out": str(out), "title": title}
             try:
-                _send(self._jobs, job)
+                _send(self._jobs, self._job)
+            except OSError:
+                self.close()
+
+    def collect(self) -> list[Path]:
+        """Every figure of the :meth:`submit` job, drawn by the children, or here if they are not there
+        or did not answer within ``timeout_s``."""
+        job = self._job
+        if job is None:
+            raise RuntimeError("collect() before submit()")
+        if self.pid is not None:
+            try:
                 reply = _receive(self._results, self.timeout_s)
             except OSError:
                 reply = None
@@ -154,7 +168,12 @@ class FigurePool:
                 return [Path(p) for _, p in sorted(reply["paths"])]
         from .plots import plot_solution
 
-        return plot_solution(outputs, phase_names, out, title)
+        return plot_solution(job["outputs"], job["phases"], Path(job["out"]), job["title"])
+
+    def draw(self, outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
+        """Every solution figure in ``out``: by the children if they are there, else here."""
+        self.submit(outputs, phase_names, out, title)
+        return self.collect()
 
     def close(self) -> None:
         """End the children (idle ones exit on the closed pipe; busy ones are terminated)."""
