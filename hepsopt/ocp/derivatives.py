@@ -135,9 +135,11 @@ def local_derivatives(use: KernelRows, n_params: int) -> _LocalDerivatives:
     hess = ca.triu(ca.hessian(ca.dot(lam, rows), z)[0])
     jr, jc = jac.sparsity().get_triplet()
     hr, hc = hess.sparsity().get_triplet()
+    # no ca.cse here: CasADi's AD already shares the subexpressions (cse removes 2.5 % of the
+    # instructions, and costs 0.1 s of the first build of min_time_egress)
     local = _LocalDerivatives(
-        ca.Function(f"{name}_jac", [z, q], [ca.cse(_nonzeros(jac))]),
-        ca.Function(f"{name}_hess", [z, q, lam], [ca.cse(_nonzeros(hess))]),
+        ca.Function(f"{name}_jac", [z, q], [_nonzeros(jac)]),
+        ca.Function(f"{name}_hess", [z, q, lam], [_nonzeros(hess)]),
         np.asarray(jr, int), np.asarray(jc, int), np.asarray(hr, int), np.asarray(hc, int))
     compiled.save_arrays(key, jac_rows=local.jac_rows, jac_cols=local.jac_cols, hess_rows=local.hess_rows,
                          hess_cols=local.hess_cols)
