@@ -1,5 +1,6 @@
-"""Solve benchmarks: NLP build time, cold solve time and iterations on the refined mesh, and the warm
-re-solve at a nearby slipway angle (+0.2 deg) as a ratio of a cold build and solve. Medians of --runs.
+"""Solve benchmarks: NLP build time, cold solve time and iterations on the refined mesh (medians over five
+starts: the envelope law simulated to rtol 1e-8 ... 1e-12), and the warm re-solve at a nearby slipway
+angle (+0.2 deg) as a ratio of a cold build and solve. Medians of --runs.
 Then the wall time of the CLI ``solve`` of each problem in a fresh process (median of --cli-runs) and
 where it goes: import, guess (the envelope law), NLP builds, IPOPT, refinement bookkeeping,
 verification, and the rest (problem loading, solution.json, figures).
@@ -28,6 +29,9 @@ from hepsopt.egress import EgressSolver, parameter_vector
 from hepsopt.ocp.multiphase import Transcription
 from hepsopt.problems import load_problem
 
+#: the tolerances of the envelope simulations the cold solves start from (one start each)
+STARTS_RTOL = (1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
+
 
 def bench(name: str, runs: int) -> dict[str, float]:
     problem = load_problem(name)
@@ -38,23 +42,25 @@ def bench(name: str, runs: int) -> dict[str, float]:
     p = parameter_vector(vehicle, problem)
     near = problem.with_values({"slipway_angle_deg": problem.parameters["slipway_angle_deg"] + 0.2})
     p_near = parameter_vector(near.vehicle(), near)
-    run = solver.envelope(p)
-    guess, _ = solver._start_guess(None, p, run)  # the envelope law, interpolated onto the refined mesh
+    # the envelope law interpolated onto the refined mesh, simulated at five tolerances: IPOPT's iteration
+    # count from this start changes twofold with a change of 1e-8 in it, so one start is one sample
+    guesses = [solver._start_guess(None, p, solver.envelope(p, rtol))[0] for rtol in STARTS_RTOL]
     builds, colds, cold_iters, warms, warm_iters = [], [], [], [], []
     for _ in range(runs):
         t0 = time.perf_counter()
         fresh = Transcription(tr.ocp, tr.meshes, solver._ipopt())
         builds.append(time.perf_counter() - t0)
-        res = fresh.solve(p, guess)
-        colds.append(res.solve_s)
-        cold_iters.append(res.iterations)
+        for guess in guesses:
+            res = fresh.solve(p, guess)
+            colds.append(res.solve_s)
+            cold_iters.append(res.iterations)
         warm = fresh.solve(p_near, None, warm_from=res)
         warms.append(warm.solve_s)
         warm_iters.append(warm.iterations)
     out = {"build_s": statistics.median(builds), "solve_s": statistics.median(colds),
-           "iterations": statistics.median(cold_iters), "warm_s": statistics.median(warms),
-           "warm_iterations": statistics.median(warm_iters), "intervals": sum(m.intervals for m in tr.meshes),
-           "refined_time_s": ref.final_time_s}
+           "iterations": statistics.median(cold_iters), "iterations_range": (min(cold_iters), max(cold_iters)),
+           "warm_s": statistics.median(warms), "warm_iterations": statistics.median(warm_iters),
+           "intervals": sum(m.intervals for m in tr.meshes), "refined_time_s": ref.final_time_s}
     out["warm_speedup"] = (out["build_s"] + out["solve_s"]) / out["warm_s"]
     return out
 
@@ -126,15 +132,16 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--cli-runs", type=int, default=3)
     args = parser.parse_args()
-    print(f"{'problem':<20} {'kernels':>7} {'intervals':>9} {'build s':>8} {'solve s':>8} {'iter':>5} {'warm s':>8} "
-          f"{'w.iter':>6} {'(build+solve)/warm':>19}")
+    print(f"{'problem':<20} {'kernels':>7} {'intervals':>9} {'build s':>8} {'solve s':>8} {'iter':>5} {'it. range':>9} "
+          f"{'warm s':>8} {'w.iter':>6} {'(build+solve)/warm':>19}")
     for name in args.problems:
         for mode in ("cold", "warm"):
             with tempfile.TemporaryDirectory() as folder:
                 kernel_cache(mode, name, folder)
                 r = bench(name, args.runs)
+            lo, hi = r["iterations_range"]
             print(f"{name:<20} {mode:>7} {r['intervals']:>9d} {r['build_s']:>8.3f} {r['solve_s']:>8.3f} "
-                  f"{r['iterations']:>5.0f} {r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} "
+                  f"{r['iterations']:>5.0f} {f'{lo}-{hi}':>9} {r['warm_s']:>8.3f} {r['warm_iterations']:>6.0f} "
                   f"{r['warm_speedup']:>18.1f}x")
     print_cli_table(args.problems, args.cli_runs)
 

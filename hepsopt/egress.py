@@ -231,8 +231,9 @@ class EgressSolver:
         return opts
 
     # --- the envelope law: guess, bound and feasibility check --------------------------------------
-    def envelope(self, p: np.ndarray) -> EnvelopeRun:
-        """Simulate the full-envelope law phase by phase; a stall names the binding limit."""
+    def envelope(self, p: np.ndarray, rtol: float = 1e-8) -> EnvelopeRun:
+        """Simulate the full-envelope law phase by phase (to ``rtol``, and an absolute tolerance a tenth
+        of it); a stall names the binding limit."""
         start, ends = self._start_end(p)
         s0, v0, e0 = float(start), float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
         th0 = float(p[NAMES.index("initial_winding_temperature")])
@@ -243,7 +244,7 @@ class EgressSolver:
             traj = simulate(mp.simulator_phase, egress_phases.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
-                            rtol=1e-8, atol=1e-9, theta0=th0)
+                            rtol=rtol, atol=0.1 * rtol, theta0=th0)
             traj.states["E_batt"] = traj.states["E_batt"] + e0
             traj.t = traj.t + t_total
             trajs.append(traj)
