@@ -255,3 +255,34 @@ def test_compiled_kernels_give_the_sx_answer_bit_for_bit(tmp_path, monkeypatch):
         assert res.objective == reference.objective and res.iterations == reference.iterations
         assert np.array_equal(res.nlp.w, reference.nlp.w)
         assert res.envelope_time_s == reference.envelope_time_s
+
+
+def test_a_failed_refinement_pass_is_solved_again_unscaled(monkeypatch):
+    """A refinement pass whose IPOPT solve fails (here: the default start of the second pass made to fail)
+    is solved once more from the same start without IPOPT's NLP scaling; it converges, to the optimum
+    of the unperturbed refinement or a neighbouring local one (measured 3.3e-6 apart: another path
+    through the same refinement), and its pass counts both attempts' iterations."""
+    import dataclasses
+
+    from hepsopt.egress import EgressSolver
+    from hepsopt.problems import load_problem
+
+    problem = load_problem("paper_transition")
+    reference = EgressSolver(problem).solve(problem.vehicle(), verify=False)
+    real = Transcription.solve
+    calls: list[str | None] = []
+
+    def failing_once(self, params, guess, warm_from=None, primal=False, mode=None):
+        res = real(self, params, guess, warm_from, primal, mode)
+        calls.append(mode)
+        if len(calls) == 2:  # the first refined mesh's default solve
+            return dataclasses.replace(res, success=False, status="Restoration_Failed")
+        return res
+
+    monkeypatch.setattr(Transcription, "solve", failing_once)
+    res = EgressSolver(problem).solve(problem.vehicle(), verify=False)
+    assert calls[:3] == [None, None, "unscaled"]
+    assert res.status == "optimal" and res.passes[1].status == "Solve_Succeeded"
+    assert res.passes[1].iterations > reference.passes[1].iterations  # the failed attempt's are counted
+    assert res.objective == pytest.approx(reference.objective, rel=1e-5)
+    assert res.collocation_error <= 1e-6
