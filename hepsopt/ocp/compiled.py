@@ -8,8 +8,9 @@ by a C compiler, and building them (an SX Hessian per phase) is most of a first 
 - :func:`load` gives a function's compiled twin when the cache holds it (with the arrays stored
   beside it, :func:`load_arrays`), and the caller skips building it;
 - otherwise the caller builds the SX function and :func:`schedule` queues it: when the process
-  exits (or a sweep worker calls :func:`flush` after a point), one detached process at the lowest
-  priority (``python -m hepsopt.ocp.compiled``, not waited for) writes its C code and compiles it.
+  exits (a child forked then saves and compiles it), or when a sweep worker calls :func:`flush` after a
+  point (one detached process at the lowest priority, ``python -m hepsopt.ocp.compiled``, not waited
+  for), its C code is written and compiled.
   The first solve on a machine is not slowed; the next ones load the libraries.
 
 The compiled code does the same operations in the same order (no fast-math, no contraction into fused
@@ -33,6 +34,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from pathlib import Path
 
 import casadi as ca
@@ -130,8 +132,51 @@ def flush(wait: bool = False) -> None:
     (``wait``: compile here and now)."""
     jobs = [(f, p) for f, p in _pending if not p.exists()]
     _pending.clear()
+    if jobs:
+        _save_and_build(jobs, wait)
+
+
+def _flush_at_exit() -> None:
+    """:func:`flush` as the process ends: where it can, a forked child saves and compiles the queued
+    functions after this process has gone (saving them took 0.06 s of every first ``solve``'s exit); the
+    child leaves the session, drops to the lowest priority and closes every inherited file (a caller
+    waiting on this process's output is not kept waiting)."""
+    jobs = [(f, p) for f, p in _pending if not p.exists()]
+    _pending.clear()
     if not jobs:
         return
+    if not hasattr(os, "fork") or threading.active_count() > 1:  # a fork would copy other threads' locks
+        _save_and_build(jobs, wait=False)
+        return
+    try:
+        pid = os.fork()
+    except OSError:
+        _save_and_build(jobs, wait=False)
+        return
+    if pid != 0:
+        return
+    try:  # the child
+        os.setsid()
+        null = os.open(os.devnull, os.O_RDWR)
+        for fd in (0, 1, 2):
+            os.dup2(null, fd)
+        os.closerange(3, _max_fd())
+        os.nice(19)
+        _save_and_build(jobs, wait=True)
+    finally:
+        os._exit(0)
+
+
+def _max_fd() -> int:
+    try:
+        return int(os.sysconf("SC_OPEN_MAX"))
+    except (AttributeError, ValueError, OSError):
+        return 1024
+
+
+def _save_and_build(jobs: list[tuple[ca.Function, Path]], wait: bool) -> None:
+    """Save ``jobs`` in a new work folder of the cache, then compile them here (``wait``) or in a
+    detached, lowest-priority process."""
     try:
         root = jobs[0][1].parent
         root.mkdir(parents=True, exist_ok=True)
@@ -199,4 +244,4 @@ def build(work: Path) -> None:
 if __name__ == "__main__":  # the detached compiler process
     build(Path(sys.argv[1]))
 else:
-    atexit.register(flush)  # what this process queued goes to the compiler when it exits
+    atexit.register(_flush_at_exit)  # what this process queued goes to the compiler when it exits
