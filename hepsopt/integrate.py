@@ -7,13 +7,13 @@ one call per step; Python keeps only the step-size control and the event locatio
 
 The method is Dormand and Prince's 5(4) pair (J. Comp. Appl. Math. 6, 1980) with local
 extrapolation (the fifth-order solution is propagated), first-same-as-last, step-size control on
-the RMS norm of the embedded error relative to ``atol + rtol |x|`` (Hairer, Norsett and Wanner,
-Solving ODEs I, II.4), and the initial step of their algorithm. An event is a sign change of one of
-the event functions over an accepted step (in its direction); its time is found by the Illinois
-false-position method on the step function itself, re-stepping from the step's start (so an event
-is located to the integration's own accuracy, not to an interpolant's), to 1e-12 s. A terminal event
-ends the integration there. States between steps come from the cubic Hermite interpolant of the
-method's continuous extension of order four.
+the maximum norm of the embedded error relative to ``atol + rtol |x|`` (Hairer, Norsett and Wanner,
+Solving ODEs I, II.4, there with the RMS norm), and the initial step of their algorithm. An event
+is a sign change of one of the event functions over an accepted step (in its direction); its time is
+found by the Illinois false-position method on the step function itself, re-stepping from the step's
+start (so an event is located to the integration's own accuracy, not to an interpolant's), to
+1e-12 s. A terminal event ends the integration there. States between steps come from the method's
+continuous extension of order four (Dormand and Prince's dense output, as in Hairer's DOPRI5).
 """
 
 from __future__ import annotations
@@ -120,8 +120,9 @@ def integrate(step: ca.Function, rhs: ca.Function, x0: np.ndarray, args: np.ndar
     """Integrate ``xdot = rhs(x, args)`` from ``x0`` at t = 0 to ``t_end`` (s) with the Dormand-Prince
     step ``step`` (:func:`step_function` of ``rhs``, with the event functions of ``events``).
 
-    The step size keeps the RMS of the error relative to ``atol + rtol max(|x|, |x_new|)`` below one,
-    and at most ``max_step``. Raises :class:`IntegrationError` when it cannot go on.
+    The step size keeps the largest component of the error relative to ``atol + rtol max(|x|, |x_new|)``
+    below one (the maximum norm: the RMS one let the error at a kink of the envelope law grow to 1e-8
+    relative at rtol 1e-9), and at most ``max_step``. Raises :class:`IntegrationError` when it cannot go on.
     """
     a = ca.DM(np.asarray(args, float))
     x = np.asarray(x0, float).copy()
@@ -153,7 +154,8 @@ def integrate(step: ca.Function, rhs: ca.Function, x0: np.ndarray, args: np.ndar
         g_new = np.asarray(out[3]).ravel()
         crossed = [ev for ev in events if _crosses(g[ev.index], g_new[ev.index], ev.direction)]
         if crossed:
-            hits = sorted((_locate(step, x, k, h, a, ev.index, g[ev.index], g_new[ev.index]), ev) for ev in crossed)
+            hits = sorted(((_locate(step, x, k, h, a, ev.index, g[ev.index], g_new[ev.index]), ev) for ev in crossed),
+                          key=lambda hit: hit[0])
             for theta, ev in hits:
                 found.setdefault(ev.index, []).append(t + theta * h)
                 if ev.terminal:
