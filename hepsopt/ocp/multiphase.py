@@ -164,9 +164,9 @@ DEFAULT_IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-5, "acceptable_iter": 5, "acc
 #: a start from a good primal guess without multipliers (a refined mesh, a nearby parameter)
 PRIMAL_IPOPT = {"mu_init": 1e-5, "bound_push": 1e-8, "bound_frac": 1e-8, "slack_bound_push": 1e-8,
                 "slack_bound_frac": 1e-8}
-#: the retry of a failed start: the same start without IPOPT's gradient-based scaling of the NLP (a
-#: refinement pass that ends in IPOPT's restoration phase from a start within 1e-5 of the optimum,
-#: measured at 8 and 10 deg with mu = 0.6, converges so in 44 iterations)
+#: the retry of a failed start: the same start without IPOPT's gradient-based scaling of the NLP (the
+#: third refinement pass of min_time_egress at 10 deg, mu = 0.6, which ends in IPOPT's restoration phase
+#: from a start near the optimum, converges so in 44 iterations)
 UNSCALED_IPOPT = {"nlp_scaling_method": "none"}
 #: a start from a previous solution with its multipliers (same mesh)
 WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
