@@ -150,16 +150,17 @@ class ControlLaw:
     params: np.ndarray
 
 
+def _law_inputs(x: ca.SX, law: ca.Function) -> ca.SX:
+    """The simulator's states a control law sees (:data:`LAW_STATES`, as many as it takes)."""
+    return ca.vertcat(*[x[i] for i in LAW_STATES[:law.size1_in(0)]])
+
+
 @functools.lru_cache(maxsize=64)
-def _closed_loop(phase: str, options: ModelOptions, eps: float, law: ca.Function) -> tuple[ca.Function, ca.Function]:
-    """``xdot(x, p, q)`` under ``law`` and the batched law ``u(X, Q)`` on the simulator's 4-state x."""
+def _law_on_states(law: ca.Function) -> ca.Function:
+    """``law`` as a function ``u(x, q)`` of the simulator's five states (for the outputs of a run)."""
     x = ca.SX.sym("x", len(STATE_NAMES))
-    p = ca.SX.sym("p", len(NAMES) + 1)
     q = ca.SX.sym("q", law.size1_in(1))
-    _, _, xdot_f, _, _ = phase_functions(phase, options, eps)
-    u = law(ca.vertcat(*[x[i] for i in LAW_STATES[:law.size1_in(0)]]), q)
-    return (ca.Function(f"{phase}_closed_law", [x, p, q], [xdot_f(x, u, p)]),
-            ca.Function(f"{phase}_law", [x, q], [u]))
+    return ca.Function(f"{law.name()}_on_states", [x, q], [law(_law_inputs(x, law), q)])
 
 
 def parameter_vector(vehicle: Vehicle, angle_rad: float) -> np.ndarray:
@@ -179,7 +180,7 @@ def _stepper(phase: str, options: ModelOptions, eps: float, law: ca.Function | N
     x = ca.SX.sym("x", len(STATE_NAMES))
     a = ca.SX.sym("a", n_p + n_q + 3)
     p, q, level = a[:n_p], a[n_p:n_p + n_q], a[n_p + n_q:]
-    u = law(ca.vertcat(*[x[i] for i in LAW_STATES[:law.size1_in(0)]]), q) if law is not None else env(x, p)
+    u = law(_law_inputs(x, law), q) if law is not None else env(x, p)
     xdot, outs = rhs(x, u, p)
     g = [x[1] - level[0], x[0] - level[1], x[1] - level[2]]
     if phase == "transition":
@@ -244,8 +245,7 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     if law is None:
         us = np.asarray(env.map(t.size)(xs, np.tile(p[:, None], t.size)))
     else:
-        _, batched = _closed_loop(phase, options, eps, law)
-        us = np.asarray(batched(xs, np.tile(q[:, None], t.size)))
+        us = np.asarray(_law_on_states(law)(xs, np.tile(q[:, None], t.size)))
     outs = np.asarray(rhs.map(t.size)(xs, us, np.tile(p[:, None], t.size))[1])
     return Trajectory(phase=phase, t=t, states={n: xs[i] for i, n in enumerate(STATE_NAMES)},
                       outputs={n: outs[i] for i, n in enumerate(names)}, status=status, events=found)

@@ -130,10 +130,16 @@ def schedule(function: ca.Function, key: str | None) -> None:
 def flush(wait: bool = False) -> None:
     """Save the queued functions and start one detached, lowest-priority process compiling them
     (``wait``: compile here and now)."""
-    jobs = [(f, p) for f, p in _pending if not p.exists()]
-    _pending.clear()
+    jobs = _take_pending()
     if jobs:
         _save_and_build(jobs, wait)
+
+
+def _take_pending() -> list[tuple[ca.Function, Path]]:
+    """The queued functions not yet in the cache; the queue emptied."""
+    jobs = [(f, p) for f, p in _pending if not p.exists()]
+    _pending.clear()
+    return jobs
 
 
 def _flush_at_exit() -> None:
@@ -141,8 +147,7 @@ def _flush_at_exit() -> None:
     functions after this process has gone (saving them took 0.06 s of every first ``solve``'s exit); the
     child leaves the session, drops to the lowest priority and closes every inherited file (a caller
     waiting on this process's output is not kept waiting)."""
-    jobs = [(f, p) for f, p in _pending if not p.exists()]
-    _pending.clear()
+    jobs = _take_pending()
     if not jobs:
         return
     if not hasattr(os, "fork") or threading.active_count() > 1:  # a fork would copy other threads' locks
