@@ -35,6 +35,10 @@ from .vehicle import NAMES, Vehicle
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
 
 
+#: the times per interval at which the verification checks the path limits along the polynomials
+LIMIT_CHECK_POINTS = 41
+
+
 @dataclass
 class EnvelopeRun:
     """Forward simulation of the full-envelope law through the phases (the paper's policy, traction-limited)."""
@@ -496,6 +500,38 @@ class EgressSolver:
         series.update({"t": ph.t_start + t, **{n: ph.x[i] for i, n in enumerate(states)}})
         return series
 
+    def limits_between_points(self, sol: Solution, p: np.ndarray, points: int = LIMIT_CHECK_POINTS
+                              ) -> list[dict[str, Any]]:
+        """Every path limit of every phase checked along the solution's own polynomials, where the NLP
+        does not look: at ``points`` equally spaced times of each interval, its start (the control
+        polynomial extrapolated) and its end included (:meth:`PhaseSolution.on_intervals`). One entry per
+        phase and limit: ``excess`` (the quantity minus its limit at the worst point, in ``unit``;
+        negative, the least margin), ``relative`` (that over the limit's largest size in the phase:
+        T_max, P_max, the top speed, mu*N_rear at the nodes, the weight for the front axle's load) and where
+        (``t_s``, ``s_m``)."""
+        entries: list[dict[str, Any]] = []
+        for k, ph in enumerate(sol.phases):
+            mp = self.phases[k]
+            if mp.ocp.path is None or not mp.ocp.path_names:
+                continue
+            t, x, u = ph.on_intervals(points)
+            xs, us = x.reshape(x.shape[0], -1), u.reshape(u.shape[0], -1)
+            rows = np.asarray(mp.ocp.path(xs, us, p))
+            out = self.phase_outputs(k, sol, p)  # the limits' sizes, from the nodes
+            veh = egress_phases.phase_vehicle(mp.name, p)
+            size = {"torque": float(np.max(out["T_max"])), "power": float(np.max(out["P_max"])),
+                    "prop_speed": veh.max_speed_rad_s, "wheel_speed": veh.max_speed_rad_s,
+                    "traction": max(float(np.max(out.get("F_traction_max", 0.0))), 1.0),
+                    "front_load": veh.weight_N}
+            for r, name in enumerate(mp.ocp.path_names):
+                unit, factor = egress_phases.PATH_UNITS[name]
+                value = (rows[r] - float(mp.ocp.path_ub[r])) * factor
+                i = int(np.argmax(value))
+                entries.append({"phase": ph.name, "limit": name, "unit": unit, "excess": float(value[i]),
+                                "relative": float(value[i]) / size[name], "t_s": ph.t_start + float(t.ravel()[i]),
+                                "s_m": float(xs[0, i])})
+        return entries
+
     def verify(self, sol: Solution, p: np.ndarray) -> dict[str, Any]:
         """Replay the optimal controls through an adaptive integrator (CVODES, rtol 1e-10, see
         :mod:`hepsopt.ocp.replay`), phase after phase from the replayed end of the previous one, and
@@ -520,5 +556,8 @@ class EgressSolver:
                 t_arrive = ph.t_start + hermite_crossing(ph.t_nodes, sim_x[0], sim_x[1], float(ends[k]))
             x0 = sim_x[:, -1]
         t_err = abs(t_arrive - sol.final_time) / sol.final_time if math.isfinite(t_arrive) else float("inf")
+        between = self.limits_between_points(sol, p)
         return {"max_rel_error": max(worst, t_err), "state_rel_error": worst, "final_time_rel_error": t_err,
-                "replayed_final_time_s": t_arrive, "phases": per_phase}
+                "replayed_final_time_s": t_arrive, "phases": per_phase, "limits_between_points": between,
+                "limits_between_points_per_interval": LIMIT_CHECK_POINTS,
+                "worst_limit_excess_rel": max((e["relative"] for e in between), default=0.0)}

@@ -51,6 +51,9 @@ DEFAULT_EPS = 1e-3
 TORQUE_EPS = 1e-6
 
 _TORQUE, _POWER, _SPEED, _FORCE = 100.0, 1.0e4, 1.0e3, 1.0e3
+#: per path row of a phase (:func:`egress_phase`): its unit and the factor from the NLP's scaled row to it
+PATH_UNITS = {"torque": ("N*m", _TORQUE), "power": ("W", _POWER), "prop_speed": ("rad/s", _SPEED),
+              "wheel_speed": ("rad/s", _SPEED), "traction": ("N", _FORCE), "front_load": ("N", _FORCE)}
 _RC = NAMES.index("rolling_coefficient")
 _SRC = NAMES.index("slipway_rolling_coefficient")
 

@@ -112,6 +112,21 @@ def write_solution(res: SolveResult, problem: Problem, vehicle: Vehicle, model: 
     return [jpath, cpath]
 
 
+def between_points_line(verification: dict[str, Any]) -> str:
+    """The summary's line on the path limits checked along the polynomials between the NLP's points
+    (:meth:`hepsopt.egress.EgressSolver.limits_between_points`)."""
+    entries = verification.get("limits_between_points")
+    if not entries:
+        return "between points   not checked"
+    worst = max(entries, key=lambda e: e["relative"])
+    points = verification["limits_between_points_per_interval"]
+    head = f"between points   limits checked at {points} times an interval: "
+    if worst["relative"] <= 0.0:
+        return head + "all hold"
+    return head + (f"worst {worst['phase']} {worst['limit']} {worst['excess']:+.3g} {worst['unit']} "
+                   f"({worst['relative']:.1e} of the limit) at t = {worst['t_s']:.3f} s")
+
+
 def format_summary(res: SolveResult, problem: Problem) -> str:
     """The short table ``solve`` prints."""
     s = summary_rows(res, problem.phases)
@@ -133,6 +148,7 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         f"verification     max rel. error {v.get('max_rel_error', float('nan')):.2e} "
         f"(states {v.get('state_rel_error', float('nan')):.1e}, "
         f"arrival time {v.get('final_time_rel_error', float('nan')):.1e})",
+        between_points_line(v),
         f"collocation      max rel. error {res.collocation_error:.2e} after {len(res.passes)} pass(es), "
         f"intervals {res.passes[-1].intervals if res.passes else '-'}",
         f"timing           build {res.timing['build_s']:.2f} s, solve {res.timing['solve_s']:.2f} s, "

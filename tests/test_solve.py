@@ -39,6 +39,13 @@ def test_min_time_egress_is_optimal_verified_and_beats_the_envelope_law(min_time
     for out in res.outputs:
         assert np.all(out["T_motor"][1:] <= out["T_max"][1:] * (1 + 1e-6))
         assert np.all(out["P_shaft"][1:] <= out["P_max"][1:] * (1 + 1e-6))
+    # and between the points, along the polynomials (the verification's check at 41 times an interval): the
+    # motor's within 1e-5 of its limits, the tyre within 1e-3 of mu*N_rear (measured 1.0 N, 3.2e-4 of its peak)
+    between = {(e["phase"], e["limit"]): e for e in res.verification["limits_between_points"]}
+    assert {name for _, name in between} >= {"torque", "power", "traction", "front_load"}
+    assert all(e["relative"] < 1e-5 for (_, name), e in between.items() if name in ("torque", "power"))
+    assert 0.0 < res.verification["worst_limit_excess_rel"] < 1e-3
+    assert between[("land", "traction")]["excess"] < 0.0  # the ramp's climb is power-limited, not traction
     # on the slipway the wheels take the load as the buoyancy goes: at the toe the rear wheels just touch (N_rear ~ 0)
     # while the front axle, on the ramp since the first contact, carries what the buoyancy does not
     water_out, tr_out = res.outputs[0], res.outputs[1]

@@ -77,6 +77,25 @@ class PhaseSolution:
             out[:, sel] = self.u[:, i * k:i * k + k] @ m.T
         return out
 
+    def on_intervals(self, points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every interval's own state and control polynomials at ``points`` equally spaced times from its
+        start to its end, both included (the control polynomial extrapolated to the start, where the
+        applied control is that interval's): local times (s) of shape (N, points), states (nx, N, points)
+        and controls (nu, N, points)."""
+        if points < 2:
+            raise ValueError(f"points {points}: allowed >= 2")
+        k = self.degree
+        tau = radau_scheme(k).tau
+        frac = np.linspace(0.0, 1.0, points)
+        n = self.fractions.size
+        b = self.breaks
+        t = b[:-1, None] + np.diff(b)[:, None] * frac[None, :]
+        x_idx = np.arange(n)[:, None] * k + np.arange(k + 1)[None, :]
+        x = np.einsum("anj,mj->anm", self.x[:, x_idx], interpolation_matrix(tau, frac))
+        u_idx = np.arange(n)[:, None] * k + np.arange(k)[None, :]
+        u = np.einsum("anj,mj->anm", self.u[:, u_idx], interpolation_matrix(tau[1:], frac))
+        return t, x, u
+
     def state(self, name: str) -> np.ndarray:
         """One state at the nodes."""
         return self.x[self.state_names.index(name)]
