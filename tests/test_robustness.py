@@ -83,10 +83,11 @@ def test_ipopt_swallows_sigint_and_the_guard_raises_it():
     assert signal.getsignal(signal.SIGINT) is before
 
 
-@pytest.mark.parametrize("delay_s", [0.8, 1.5, 2.2])
+@pytest.mark.parametrize("delay_s", [0.6, 1.0, 1.6])
 def test_solve_interrupted_exits_130_without_a_traceback(tmp_path, delay_s):
-    """Ctrl-C in the later imports, the guess and the NLP build, IPOPT, or while the figures are drawn:
-    exit code 130, one line and no traceback (or 0 when the solve had finished)."""
+    """Ctrl-C in the later imports, the guess and the NLP build, IPOPT, or while the figures are drawn
+    (the solve takes about 2 s here): exit code 130, one line and no traceback (or 0 when the solve had
+    finished)."""
     proc = subprocess.Popen([*CLI, "solve", "min_time_egress", "--out", str(tmp_path / "o")], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     time.sleep(delay_s)

@@ -20,6 +20,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from . import linear_solver
 from .collocation import interpolation_matrix, radau_scheme
 from .derivatives import KernelRows, derivative_functions, structured_options
 from .solution import PhaseSolution, Solution
@@ -178,10 +179,12 @@ def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], 
                  derivatives: dict[str, ca.Function] | None = None) -> ca.Function:
     """An IPOPT instance of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
     :data:`PRIMAL_IPOPT`), ``warm`` (with multipliers: :data:`WARM_IPOPT`) or ``unscaled`` (the retry of a
-    failed cold start: :data:`UNSCALED_IPOPT`). ``derivatives``: IPOPT's
+    failed cold start: :data:`UNSCALED_IPOPT`). The KKT systems go to hepsopt's own LDL^T unless
+    ``ipopt_options`` name a ``linear_solver`` (:mod:`hepsopt.ocp.linear_solver`). ``derivatives``: IPOPT's
     ``grad_f``, ``jac_g`` and ``hess_lag`` (:func:`hepsopt.ocp.derivatives.derivative_functions`);
     without them the NLP is expanded to SX and CasADi differentiates it."""
-    ipopt = dict(ipopt_options)
+    ipopt = {**linear_solver.ipopt_options(), **ipopt_options} if "linear_solver" not in ipopt_options \
+        else dict(ipopt_options)
     ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[mode])
     opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
     if derivatives is not None:

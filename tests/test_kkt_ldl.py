@@ -1,0 +1,124 @@
+"""hepsopt's KKT solver (``hepsopt/ocp/kkt_ldl.c``) through the MA27 calling sequence IPOPT uses: the
+solution against numpy's dense solve, the inertia against the eigenvalues, the singular case, and a
+solve through IPOPT against MUMPS."""
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from hepsopt.errors import InputError
+from hepsopt.ocp import linear_solver
+
+pytestmark = pytest.mark.skipif(linear_solver.library() is None, reason="the KKT solver was not built")
+
+INT = ctypes.c_int
+
+
+def _ptr(a: np.ndarray) -> ctypes.c_void_p:
+    return a.ctypes.data_as(ctypes.c_void_p)
+
+
+def _factor_and_solve(matrix: np.ndarray, rhs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """IPOPT's calls: ma27id, ma27ad on the lower triangle's pattern (1-based), ma27bd on its values,
+    ma27cd on the right-hand side. Returns (the solution, INFO)."""
+    lib = ctypes.CDLL(str(linear_solver.library()))
+    n = matrix.shape[0]
+    rows, cols = np.nonzero(np.tril(matrix) != 0.0)
+    # IPOPT passes the whole diagonal, zeros too
+    diagonal = np.setdiff1d(np.arange(n), rows[rows == cols])
+    rows, cols = np.concatenate([rows, diagonal]), np.concatenate([cols, diagonal])
+    irn, icn = (rows + 1).astype(np.int32), (cols + 1).astype(np.int32)
+    values = matrix[rows, cols].astype(float)
+    nz = values.size
+    icntl, cntl, info = np.zeros(30, np.int32), np.zeros(5), np.zeros(20, np.int32)
+    ikeep, iw1, nsteps, ops = np.zeros(3 * n, np.int32), np.zeros(2 * n, np.int32), INT(0), ctypes.c_double(0.0)
+    iw0 = np.zeros(1, np.int32)
+    lib.ma27id_(_ptr(icntl), _ptr(cntl))
+    lib.ma27ad_(ctypes.byref(INT(n)), ctypes.byref(INT(nz)), _ptr(irn), _ptr(icn), _ptr(iw0), ctypes.byref(INT(1)),
+                _ptr(ikeep), _ptr(iw1), ctypes.byref(nsteps), ctypes.byref(INT(0)), _ptr(icntl), _ptr(cntl),
+                _ptr(info), ctypes.byref(ops))
+    assert info[0] == 0
+    la, liw = int(5 * info[4]), int(5 * info[5])
+    a, iw, maxfrt = np.zeros(la), np.zeros(liw, np.int32), INT(0)
+    a[:nz] = values
+    lib.ma27bd_(ctypes.byref(INT(n)), ctypes.byref(INT(nz)), _ptr(irn), _ptr(icn), _ptr(a), ctypes.byref(INT(la)),
+                _ptr(iw), ctypes.byref(INT(liw)), _ptr(ikeep), ctypes.byref(nsteps), ctypes.byref(maxfrt), _ptr(iw1),
+                _ptr(icntl), _ptr(cntl), _ptr(info))
+    x = np.array(rhs, float)
+    if info[0] == 0:
+        w = np.zeros(max(maxfrt.value, 1))
+        lib.ma27cd_(ctypes.byref(INT(n)), _ptr(a), ctypes.byref(INT(la)), _ptr(iw), ctypes.byref(INT(liw)), _ptr(w),
+                    ctypes.byref(maxfrt), _ptr(x), _ptr(iw1), ctypes.byref(nsteps), _ptr(icntl), _ptr(cntl))
+    return x, info
+
+
+def test_a_sparse_indefinite_matrix_is_solved_and_its_inertia_counted():
+    rng = np.random.default_rng(3)
+    n = 120
+    mask = rng.random((n, n)) < 0.04
+    matrix = np.where(mask | mask.T, rng.normal(size=(n, n)), 0.0)
+    matrix = np.triu(matrix, 1) + np.triu(matrix, 1).T + np.diag(rng.uniform(-4.0, 4.0, n))
+    rhs = rng.normal(size=n)
+    x, info = _factor_and_solve(matrix, rhs)
+    assert info[0] == 0
+    assert np.allclose(x, np.linalg.solve(matrix, rhs), rtol=1e-9, atol=1e-9)
+    assert info[14] == int(np.sum(np.linalg.eigvalsh(matrix) < 0.0))
+
+
+def test_a_kkt_matrix_with_zero_dual_diagonals_and_a_fixed_variable():
+    """[[H, J^T], [J, 0]] with the primal nodes first, as IPOPT lists them: H positive definite, J of full
+    row rank, so m eigenvalues are negative. Its first row fixes x0 (x0 = b0) and the second couples x0
+    to x1: eliminating x0 and then the first row leaves the second row's Schur complement exactly zero,
+    unless the order keeps a free primal partner for it."""
+    rng = np.random.default_rng(5)
+    nx, m = 30, 12
+    h = rng.normal(size=(nx, nx))
+    h = h @ h.T / nx + np.eye(nx)
+    j = np.where(rng.random((m, nx)) < 0.2, rng.normal(size=(m, nx)), 0.0)
+    j[0] = 0.0
+    j[0, 0] = 1.0
+    j[1] = 0.0
+    j[1, 0], j[1, 1] = 2.0, -1.0
+    for r in range(2, m):
+        j[r, r] = 1.0 + j[r, r]
+    matrix = np.block([[h, j.T], [j, np.zeros((m, m))]])
+    rhs = rng.normal(size=nx + m)
+    x, info = _factor_and_solve(matrix, rhs)
+    assert info[0] == 0
+    assert np.allclose(x, np.linalg.solve(matrix, rhs), rtol=1e-8, atol=1e-8)
+    assert info[14] == m == int(np.sum(np.linalg.eigvalsh(matrix) < 0.0))
+
+
+def test_a_singular_matrix_is_reported_singular():
+    """Two equal equality rows: INFO(1) = 3 (IPOPT then regularises its constraint block)."""
+    h = np.eye(3)
+    j = np.array([[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]])
+    matrix = np.block([[h, j.T], [j, np.zeros((2, 2))]])
+    _, info = _factor_and_solve(matrix, np.ones(5))
+    assert info[0] == 3 and 0 < info[1] < 5
+
+
+@pytest.mark.slow
+def test_ipopt_with_it_finds_the_optimum_mumps_finds(monkeypatch):
+    """min_time_egress through IPOPT with hepsopt's solver and with MUMPS: the same optimum (measured
+    7.3618542236 s and 7.3618542237 s), verified, on the same final mesh."""
+    from hepsopt.egress import EgressSolver
+    from hepsopt.problems import load_problem
+
+    problem = load_problem("min_time_egress")
+    results = {}
+    for name in ("ldl", "mumps"):
+        monkeypatch.setenv(linear_solver.ENV, name)
+        assert linear_solver.choice() == name
+        results[name] = EgressSolver(problem).solve(problem.vehicle())
+    ldl, mumps = results["ldl"], results["mumps"]
+    assert ldl.final_time_s == pytest.approx(mumps.final_time_s, rel=1e-8)
+    assert ldl.verification["max_rel_error"] < 1e-6 and ldl.collocation_error < 1e-6
+    assert ldl.passes[-1].intervals == mumps.passes[-1].intervals
+
+
+def test_an_unknown_solver_choice_names_the_variable(monkeypatch):
+    monkeypatch.setenv(linear_solver.ENV, "ma57")
+    with pytest.raises(InputError, match="HEPSOPT_LINEAR_SOLVER='ma57': allowed ldl or mumps"):
+        linear_solver.choice()
