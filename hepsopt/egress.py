@@ -22,7 +22,7 @@ import numpy as np
 from . import egress_phases, interrupt
 from .errors import InfeasibleError, InputError, SolverError
 from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
-from .ocp.refine import RefinementPass, TranscriptionCache, solve_refined
+from .ocp.refine import LIMIT_CHECK_POINTS, RefinementPass, TranscriptionCache, path_excess, solve_refined
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
 from .physics import slipway, thermal, validity
@@ -33,10 +33,6 @@ from .simulate import ControlLaw, Trajectory, simulate
 from .vehicle import NAMES, Vehicle
 
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
-
-
-#: the times per interval at which the verification checks the path limits along the polynomials
-LIMIT_CHECK_POINTS = 41
 
 
 @dataclass
@@ -386,7 +382,8 @@ class EgressSolver:
             final_tr, res, passes, _ = solve_refined(
                 tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
                 max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
-                result=res, cache=self._cache, corner_resolution=float(mesh_cfg["corner_resolution"]))
+                result=res, cache=self._cache, corner_resolution=float(mesh_cfg["corner_resolution"]),
+                limit_tolerance=float(mesh_cfg["limit_tolerance"]))
             later = passes[1:]
             timing["build_s"] += sum(ps.build_s for ps in later)
             timing["solve_s"] += sum(ps.solve_s for ps in later)
@@ -504,19 +501,17 @@ class EgressSolver:
                               ) -> list[dict[str, Any]]:
         """Every path limit of every phase checked along the solution's own polynomials, where the NLP
         does not look: at ``points`` equally spaced times of each interval, its start (the control
-        polynomial extrapolated) and its end included (:meth:`PhaseSolution.on_intervals`). One entry per
-        phase and limit: ``excess`` (the quantity minus its limit at the worst point, in ``unit``;
-        negative, the least margin), ``relative`` (that over the limit's largest size in the phase:
-        T_max, P_max, the top speed, mu*N_rear at the nodes, the weight for the front axle's load) and where
-        (``t_s``, ``s_m``)."""
+        polynomial extrapolated) and its end included (:func:`hepsopt.ocp.refine.path_excess`). One
+        entry per phase and limit: ``excess`` (the quantity minus its limit at the worst point, in
+        ``unit``; negative, the least margin), ``relative`` (that over the limit's largest size in the
+        phase: T_max, P_max, the top speed, mu*N_rear at the nodes, the weight for the front axle's
+        load) and where (``t_s``, ``s_m``)."""
         entries: list[dict[str, Any]] = []
         for k, ph in enumerate(sol.phases):
             mp = self.phases[k]
             if mp.ocp.path is None or not mp.ocp.path_names:
                 continue
-            t, x, u = ph.on_intervals(points)
-            xs, us = x.reshape(x.shape[0], -1), u.reshape(u.shape[0], -1)
-            rows = np.asarray(mp.ocp.path(xs, us, p))
+            excess, t, x = path_excess(mp.ocp, ph, p, points)
             out = self.phase_outputs(k, sol, p)  # the limits' sizes, from the nodes
             veh = egress_phases.phase_vehicle(mp.name, p)
             size = {"torque": float(np.max(out["T_max"])), "power": float(np.max(out["P_max"])),
@@ -525,11 +520,11 @@ class EgressSolver:
                     "front_load": veh.weight_N}
             for r, name in enumerate(mp.ocp.path_names):
                 unit, factor = egress_phases.PATH_UNITS[name]
-                value = (rows[r] - float(mp.ocp.path_ub[r])) * factor
+                value = excess[r].ravel() * factor
                 i = int(np.argmax(value))
                 entries.append({"phase": ph.name, "limit": name, "unit": unit, "excess": float(value[i]),
                                 "relative": float(value[i]) / size[name], "t_s": ph.t_start + float(t.ravel()[i]),
-                                "s_m": float(xs[0, i])})
+                                "s_m": float(x[0].ravel()[i])})
         return entries
 
     def verify(self, sol: Solution, p: np.ndarray) -> dict[str, Any]:

@@ -10,7 +10,9 @@ A problem file (see ``problems/*.toml``)::
     [parameters]                 # PROBLEM_FIELDS, units in the names
     [vehicle_overrides]          # any vehicle field
     [mesh]                       # intervals (one per phase), degree, tolerance, max_passes, max_intervals,
-                                 # corner_resolution (0: off; else split corners of the control to that fraction)
+                                 # corner_resolution (0: off; else split corners of the control to that fraction),
+                                 # limit_tolerance (halve intervals whose polynomials pass a path bound between
+                                 # the points by more than that, in the rows' scaled units; 0: off)
     [solver]                     # max_iter, tol, smoothing
 
 The egress runs along the slipway axis s (m, 0 at the toe, positive up the ramp): ``water`` from
@@ -51,7 +53,7 @@ PROBLEM_FIELDS: dict[str, ProblemField] = {f.name: f for f in (
     ProblemField("max_time_s", "s", 0.1, 1.0e5, "arrival-time bound (energy objective)"),
 )}
 MESH_DEFAULTS: dict[str, Any] = {"intervals": None, "degree": 3, "tolerance": 1e-6, "max_passes": 6,
-                                 "max_intervals": 80, "corner_resolution": 0.0}
+                                 "max_intervals": 80, "corner_resolution": 0.0, "limit_tolerance": 1e-3}
 SOLVER_DEFAULTS: dict[str, Any] = {"max_iter": 1000, "tol": 1e-9, "smoothing": 1e-3, "regularization": 1e-6}
 OBJECTIVES = ("time", "energy")
 PHASE_ORDER = ("water", "transition", "land")
@@ -282,7 +284,7 @@ def _check_mesh(mesh: dict[str, Any], where: str) -> None:
     if isinstance(d, bool) or not isinstance(d, int) or not 1 <= d <= 8:
         raise InputError(f"{where}: [mesh] degree = {d!r}: allowed an integer 1 to 8")
     for key, lo, hi in (("tolerance", 1e-12, 1e-1), ("max_passes", 0, 20), ("max_intervals", 1, 1000),
-                        ("corner_resolution", 0.0, 0.5)):
+                        ("corner_resolution", 0.0, 0.5), ("limit_tolerance", 0.0, 1.0)):
         v = mesh[key]
         if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
             raise InputError(f"{where}: [mesh] {key} = {v!r}: allowed {lo:g} to {hi:g}")

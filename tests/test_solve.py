@@ -40,10 +40,15 @@ def test_min_time_egress_is_optimal_verified_and_beats_the_envelope_law(min_time
         assert np.all(out["T_motor"][1:] <= out["T_max"][1:] * (1 + 1e-6))
         assert np.all(out["P_shaft"][1:] <= out["P_max"][1:] * (1 + 1e-6))
     # and between the points, along the polynomials (the verification's check at 41 times an interval): the
-    # motor's within 1e-5 of its limits, the tyre within 1e-3 of mu*N_rear (measured 1.0 N, 3.2e-4 of its peak)
+    # refinement halves the intervals that pass a limit there by more than 1e-3 of its row's scale (0.1 N*m,
+    # 10 W, 1 N), so the wheels keep within 1 N of mu*N_rear (1.02 N before, 3.2e-4 of its peak) and the
+    # motor within 0.1 N*m (measured 0.007 N*m) and 10 W
     between = {(e["phase"], e["limit"]): e for e in res.verification["limits_between_points"]}
     assert {name for _, name in between} >= {"torque", "power", "traction", "front_load"}
-    assert all(e["relative"] < 1e-5 for (_, name), e in between.items() if name in ("torque", "power"))
+    assert all(e["excess"] <= 1.0 for (_, name), e in between.items() if name == "traction")
+    assert all(e["excess"] <= 0.1 for (_, name), e in between.items() if name == "torque")
+    assert all(e["excess"] <= 10.0 for (_, name), e in between.items() if name == "power")
+    assert any(ps.over_limits > 0 for ps in res.passes)  # the first mesh passed a limit between its points
     assert 0.0 < res.verification["worst_limit_excess_rel"] < 1e-3
     assert between[("land", "traction")]["excess"] < 0.0  # the ramp's climb is power-limited, not traction
     # on the slipway the wheels take the load as the buoyancy goes: at the toe the rear wheels just touch (N_rear ~ 0)
@@ -73,6 +78,14 @@ def test_min_energy_uses_less_energy_than_min_time_within_the_time_bound(min_tim
     assert res.energy_J < 0.9 * fast.energy_J
     assert res.final_time_s <= problem.parameters["max_time_s"] + 1e-6
     assert res.final_time_s > fast.final_time_s
+    # the torque falls off the limit inside an interval on the ramp, where the degree-2 control polynomial
+    # bulged to 62.67 N*m between the points (T_max 61.99 N*m, 1.1 %) until the refinement halved it: now
+    # within 0.1 N*m of every limit's scale between the points (measured: all limits hold but the tyre's,
+    # 0.045 N over mu*N_rear)
+    between = res.verification["limits_between_points"]
+    assert all(e["excess"] <= 0.1 for e in between if e["limit"] == "torque")
+    assert all(e["excess"] <= 1.0 for e in between if e["limit"] == "traction")
+    assert any(ps.over_limits > 0 for ps in res.passes)
 
 
 @pytest.mark.slow
@@ -185,4 +198,8 @@ def test_a_mesh_option_out_of_range_is_a_one_line_error(tmp_path):
     bad.write_text(text.replace("max_passes = 6", "max_passes = 6\ncorner_resolution = 0.7"))
     r = _run("solve", str(bad))
     assert r.returncode == 2 and "[mesh] corner_resolution = 0.7: allowed 0 to 0.5" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    bad.write_text(text.replace("max_passes = 6", "max_passes = 6\nlimit_tolerance = -1e-3"))
+    r = _run("solve", str(bad))
+    assert r.returncode == 2 and "[mesh] limit_tolerance = -0.001: allowed 0 to 1" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1

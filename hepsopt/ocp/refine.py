@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .collocation import lagrange_basis
-from .multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
+from .multiphase import Mesh, MultiphaseOCP, NLPResult, Phase, Transcription
 from .solution import PhaseSolution, Solution
 
 
@@ -129,6 +129,43 @@ class RefinementPass:
     build_s: float
     solve_s: float
     corners: int = 0
+    #: intervals whose polynomials pass a path bound between the NLP's points (:func:`limit_intervals`)
+    over_limits: int = 0
+
+
+#: the times per interval at which the path rows are checked along the polynomials, between the NLP's
+#: points (both ends included)
+LIMIT_CHECK_POINTS = 41
+
+
+def path_excess(phase: Phase, sol: PhaseSolution, params: np.ndarray, points: int = LIMIT_CHECK_POINTS
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """How far each path row of a solved phase goes past its bounds along every interval's own state and
+    control polynomials (:meth:`PhaseSolution.on_intervals`), where the NLP enforces them only at its
+    points: the excess over the upper bound or under the lower one, in the row's own (scaled) units,
+    negative where the row keeps within (its margin), of shape (rows, intervals, points); with the local
+    times (intervals, points) and the states (nx, intervals, points) it was sampled at."""
+    t, x, u = sol.on_intervals(points)
+    if phase.path is None or phase.path.size1_out(0) == 0:
+        return np.zeros((0, *t.shape)), t, x
+    g = np.asarray(phase.path(x.reshape(x.shape[0], -1), u.reshape(u.shape[0], -1), params))
+    lo, hi = np.asarray(phase.path_lb, float)[:, None], np.asarray(phase.path_ub, float)[:, None]
+    with np.errstate(invalid="ignore"):
+        excess = np.fmax(np.where(np.isfinite(hi), g - hi, -np.inf), np.where(np.isfinite(lo), lo - g, -np.inf))
+    return excess.reshape(-1, *t.shape), t, x
+
+
+def limit_intervals(transcription: Transcription, result: NLPResult, params: np.ndarray, tolerance: float
+                    ) -> list[np.ndarray]:
+    """Per phase, the intervals where a path row passes its bound by more than ``tolerance`` (scaled
+    row units) between the NLP's points (:func:`path_excess`): there the optimiser has used the
+    polynomials' excursion, which a shorter interval, following the control more closely, leaves
+    less room for."""
+    out = []
+    for ph, sol in zip(transcription.ocp.phases, result.solution.phases, strict=True):
+        excess, _, _ = path_excess(ph, sol, params)
+        out.append(excess.max(axis=(0, 2)) > tolerance if excess.size else np.zeros(sol.fractions.size, bool))
+    return out
 
 
 #: a path constraint or control bound counts as active within this much of its limit (scaled units)
@@ -204,12 +241,14 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
                   tol: float = 1e-6, max_passes: int = 6, max_intervals: int = 120,
                   ipopt_options: dict | None = None, transcription: Transcription | None = None,
                   result: NLPResult | None = None, cache: TranscriptionCache | None = None,
-                  corner_resolution: float = 0.0,
+                  corner_resolution: float = 0.0, limit_tolerance: float = 0.0,
                   ) -> tuple[Transcription, NLPResult, list[RefinementPass], list[np.ndarray]]:
     """Solve, estimate the collocation error, refine and re-solve until the error is below ``tol``.
 
     ``corner_resolution`` > 0: also split the intervals that hold a corner of the control
     (:func:`corner_intervals`) until they are shorter than that fraction of their phase.
+    ``limit_tolerance`` > 0: also halve the intervals whose polynomials pass a path bound by more than
+    that (scaled row units) between the NLP's points (:func:`limit_intervals`).
 
     ``transcription``: an NLP already built on ``meshes`` (reused); ``result``: its solution at
     ``params`` (then the first solve is skipped). ``cache``: reuse the NLPs of mesh shapes met before
@@ -240,12 +279,15 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         corners = (corner_intervals(current, result, params, corner_resolution) if corner_resolution > 0
                    and result.success else [np.zeros(m.intervals, dtype=bool) for m in current.meshes])
         n_corners = int(sum(c.sum() for c in corners))
+        over = (limit_intervals(current, result, params, limit_tolerance) if limit_tolerance > 0 and result.success
+                else [np.zeros(m.intervals, dtype=bool) for m in current.meshes])
+        n_over = int(sum(o.sum() for o in over))
         passes.append(RefinementPass(index, [m.intervals for m in current.meshes], max(worst), worst,
-                                     result.iterations, result.status, build_s, result.solve_s, n_corners))
-        if not result.success or (max(worst) <= tol and n_corners == 0) or index == max_passes:
+                                     result.iterations, result.status, build_s, result.solve_s, n_corners, n_over))
+        if not result.success or (max(worst) <= tol and n_corners == 0 and n_over == 0) or index == max_passes:
             break
-        new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals, c)
-                      for m, e, base, c in zip(current.meshes, errs, meshes, corners, strict=True)]
+        new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals, c | o)
+                      for m, e, base, c, o in zip(current.meshes, errs, meshes, corners, over, strict=True)]
         if all(n.intervals == m.intervals for n, m in zip(new_meshes, current.meshes, strict=True)):
             break
         previous: Solution = result.solution
