@@ -122,3 +122,24 @@ def test_an_unknown_solver_choice_names_the_variable(monkeypatch):
     monkeypatch.setenv(linear_solver.ENV, "ma57")
     with pytest.raises(InputError, match="HEPSOPT_LINEAR_SOLVER='ma57': allowed ldl or mumps"):
         linear_solver.choice()
+
+
+@pytest.mark.slow
+def test_a_solve_that_fails_on_it_is_solved_again_on_mumps(monkeypatch):
+    """Every IPOPT start that fails on hepsopt's solver (here: its library made unloadable, so IPOPT stops
+    at once) is solved again from the same start on MUMPS: the answer is MUMPS's own (to 1e-15 measured;
+    the later passes' iterations are not: 149 and 114 against 37 and 25 in a MUMPS-only run, IPOPT's path
+    differing after the failed attempt)."""
+    from hepsopt.egress import EgressSolver
+    from hepsopt.problems import load_problem
+
+    problem = load_problem("paper_transition")
+    monkeypatch.setenv(linear_solver.ENV, "mumps")
+    reference = EgressSolver(problem).solve(problem.vehicle(), verify=False)
+    monkeypatch.setenv(linear_solver.ENV, "ldl")
+    monkeypatch.setattr(linear_solver, "ipopt_options",
+                        lambda: {"linear_solver": "ma27", "hsllib": "/nonexistent/libkkt_ldl.so"})
+    res = EgressSolver(problem).solve(problem.vehicle(), verify=False)
+    assert res.status == "optimal" and all(ps.status == "Solve_Succeeded" for ps in res.passes)
+    assert res.objective == pytest.approx(reference.objective, rel=1e-10)
+    assert [ps.intervals for ps in res.passes] == [ps.intervals for ps in reference.passes]

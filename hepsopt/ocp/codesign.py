@@ -219,7 +219,7 @@ class CoDesignNLP:
         else:
             args["x0"] = self.pack(z0, solutions)
             mode = "primal" if primal else "cold"
-        res, stats, elapsed, w = run_ipopt(self._solver(mode), args)
+        res, stats, elapsed, w = run_ipopt(self._solver, mode, self.ipopt_options, args)
         m, c, f_value = self._metric_function(w, p)
         lam_g = np.asarray(res["lam_g"]).ravel()
         sols = [unpack_solution(sc.ocp.phases, sc.meshes, block.slices, scales, w)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -180,24 +181,47 @@ def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], 
     """An IPOPT instance of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
     :data:`PRIMAL_IPOPT`), ``warm`` (with multipliers: :data:`WARM_IPOPT`) or ``unscaled`` (the retry of a
     failed cold start: :data:`UNSCALED_IPOPT`). The KKT systems go to hepsopt's own LDL^T unless
-    ``ipopt_options`` name a ``linear_solver`` (:mod:`hepsopt.ocp.linear_solver`). ``derivatives``: IPOPT's
+    ``ipopt_options`` name a ``linear_solver`` (:mod:`hepsopt.ocp.linear_solver`), or the mode ends in
+    :data:`MUMPS_FALLBACK` (:func:`run_ipopt`'s retry on MUMPS). ``derivatives``: IPOPT's
     ``grad_f``, ``jac_g`` and ``hess_lag`` (:func:`hepsopt.ocp.derivatives.derivative_functions`);
     without them the NLP is expanded to SX and CasADi differentiates it."""
-    ipopt = {**linear_solver.ipopt_options(), **ipopt_options} if "linear_solver" not in ipopt_options \
-        else dict(ipopt_options)
-    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[mode])
+    base = mode.removesuffix(MUMPS_FALLBACK)
+    if mode != base:  # the retry of a start that failed on hepsopt's solver
+        ipopt = {**ipopt_options, "linear_solver": "mumps"}
+    elif "linear_solver" in ipopt_options:
+        ipopt = dict(ipopt_options)
+    else:
+        ipopt = {**linear_solver.ipopt_options(), **ipopt_options}
+    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[base])
     opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
     if derivatives is not None:
         opts.update(structured_options(derivatives))
     return ca.nlpsol(name, "ipopt", nlp, opts)
 
 
-def run_ipopt(solver: ca.Function, args: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any], float, np.ndarray]:
-    """Call an IPOPT instance: (its result, its stats, the seconds it took, the primal solution)."""
+#: the suffix of a start mode that solves on MUMPS (:func:`run_ipopt`)
+MUMPS_FALLBACK = "+mumps"
+
+
+def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options: dict[str, Any],
+              args: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any], float, np.ndarray]:
+    """Solve from ``args`` on the IPOPT instance ``solver_for(mode)``: (its result, its stats with
+    ``iter_count`` summed over the attempts, the seconds, the primal solution). A solve that fails on
+    hepsopt's KKT solver is solved once more from the same start on MUMPS (``mode`` +
+    :data:`MUMPS_FALLBACK`): IPOPT's path differs with the solver, and over a 100-point sweep of
+    ``paper_transition`` two points that converge on MUMPS failed on hepsopt's solver."""
     t0 = time.perf_counter()
+    solver = solver_for(mode)
     res = solver(**args)
+    stats = dict(solver.stats())
+    if not stats.get("success") and "linear_solver" not in ipopt_options and linear_solver.choice() == "ldl":
+        iterations = int(stats.get("iter_count", 0))
+        solver = solver_for(mode + MUMPS_FALLBACK)
+        res = solver(**args)
+        stats = dict(solver.stats())
+        stats["iter_count"] = int(stats.get("iter_count", 0)) + iterations
     elapsed = time.perf_counter() - t0
-    return res, solver.stats(), elapsed, np.asarray(res["x"]).ravel()
+    return res, stats, elapsed, np.asarray(res["x"]).ravel()
 
 
 def _interval_kernel(ph: Phase, scheme: Any, m_x: ca.DM, m_u: ca.DM, rows_u: list[int], n_params: int
@@ -581,7 +605,7 @@ class Transcription:
         if warm_from is not None:
             args["lam_x0"], args["lam_g0"] = warm_from.lam_x, warm_from.lam_g
             mode = "warm"
-        res, stats, elapsed, w = run_ipopt(self._solver(mode), args)
+        res, stats, elapsed, w = run_ipopt(self._solver, mode, self.ipopt_options, args)
         return NLPResult(status=str(stats.get("return_status", "unknown")), success=bool(stats.get("success")),
                          iterations=int(stats.get("iter_count", -1)),
                          objective=float(res["f"]) * self.objective_scale, w=w,
