@@ -31,6 +31,7 @@ def guard() -> Iterator[None]:
         yield
         return
     hit: list[bool] = []
+    _pending.append(hit)
 
     def handler(signum: int, frame: Any) -> None:
         hit.append(True)
@@ -45,7 +46,22 @@ def guard() -> Iterator[None]:
         raise
     finally:
         signal.signal(signal.SIGINT, previous)
+        _pending.remove(hit)
     if hit:
+        raise KeyboardInterrupt
+
+
+#: the SIGINTs each open :func:`guard` has received (innermost last)
+_pending: list[list[bool]] = []
+
+
+def check() -> None:
+    """Raise :class:`KeyboardInterrupt` now if a :func:`guard` has received a SIGINT that a compiled
+    solver swallowed: called after each IPOPT solve, so a Ctrl-C stops a solve at the end of the NLP solve
+    it arrived in, not after every remaining mesh pass (IPOPT does not always stop on it: with hepsopt's
+    KKT solver a Ctrl-C in the first pass of ``min_time_egress`` ended that pass as
+    ``Solved_To_Acceptable_Level`` and the solve went on for 1.7 s)."""
+    if any(_pending):
         raise KeyboardInterrupt
 
 

@@ -500,3 +500,19 @@ def test_the_bisection_steps_around_a_solver_failure(monkeypatch):
     monkeypatch.setattr(boundary, "feasible_at", lambda c, p: (_ for _ in ()).throw(SolverError("always")))
     row = boundary.least_friction(None, 10.0, None, [0.9], [0.1], (0.1, 0.9))
     assert row["friction_min"] is None and row["status"].startswith("not found: the solver failed")
+
+
+def test_a_swallowed_ctrl_c_is_raised_at_the_next_check():
+    """A compiled solver that swallows the SIGINT (IPOPT returning a status) is followed by
+    :func:`interrupt.check` after each NLP solve: it raises there, and nowhere outside a guard."""
+    interrupt.check()  # no guard open: nothing pending
+    with pytest.raises(KeyboardInterrupt):
+        with interrupt.guard():
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(0.5)
+            except KeyboardInterrupt:
+                pass  # what IPOPT makes of it
+            with pytest.raises(KeyboardInterrupt):
+                interrupt.check()
+    interrupt.check()  # the guard has closed: nothing pending any more

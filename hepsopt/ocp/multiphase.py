@@ -21,6 +21,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .. import interrupt
 from . import linear_solver
 from .collocation import interpolation_matrix, radau_scheme
 from .derivatives import KernelRows, derivative_functions, structured_options
@@ -201,6 +202,10 @@ def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], 
 
 #: the suffix of a start mode that solves on MUMPS (:func:`run_ipopt`)
 MUMPS_FALLBACK = "+mumps"
+#: IPOPT's statuses of a solve a Ctrl-C (:mod:`hepsopt.interrupt`) or its wall-time limit (a sweep's
+#: ``--timeout``) stopped: never solved again
+INTERRUPTED_STATUSES = ("NonIpopt_Exception_Thrown", "User_Requested_Stop", "Maximum_WallTime_Exceeded",
+                        "Maximum_CpuTime_Exceeded")
 
 
 def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options: dict[str, Any],
@@ -209,15 +214,19 @@ def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options
     ``iter_count`` summed over the attempts, the seconds, the primal solution). A solve that fails on
     hepsopt's KKT solver is solved once more from the same start on MUMPS (``mode`` +
     :data:`MUMPS_FALLBACK`): IPOPT's path differs with the solver, and over a 100-point sweep of
-    ``paper_transition`` two points that converge on MUMPS failed on hepsopt's solver."""
+    ``paper_transition`` two points that converge on MUMPS failed on hepsopt's solver. A solve a Ctrl-C
+    or the time limit stopped is not solved again (:data:`INTERRUPTED_STATUSES`)."""
     t0 = time.perf_counter()
     solver = solver_for(mode)
     res = solver(**args)
+    interrupt.check()
     stats = dict(solver.stats())
-    if not stats.get("success") and "linear_solver" not in ipopt_options and linear_solver.choice() == "ldl":
+    if (not stats.get("success") and stats.get("return_status") not in INTERRUPTED_STATUSES
+            and "linear_solver" not in ipopt_options and linear_solver.choice() == "ldl"):
         iterations = int(stats.get("iter_count", 0))
         solver = solver_for(mode + MUMPS_FALLBACK)
         res = solver(**args)
+        interrupt.check()
         stats = dict(solver.stats())
         stats["iter_count"] = int(stats.get("iter_count", 0)) + iterations
     elapsed = time.perf_counter() - t0
