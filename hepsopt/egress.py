@@ -401,7 +401,7 @@ class EgressSolver:
         verification: dict[str, Any] = {}
         if verify:
             t2 = time.perf_counter()
-            verification = self.verify(sol, p)
+            verification = self.verify(sol, p, outputs)
             timing["verify_s"] = time.perf_counter() - t2
         iterations = int(timing.pop("iterations"))
         timing["total_s"] = time.perf_counter() - t_start
@@ -497,22 +497,23 @@ class EgressSolver:
         series.update({"t": ph.t_start + t, **{n: ph.x[i] for i, n in enumerate(states)}})
         return series
 
-    def limits_between_points(self, sol: Solution, p: np.ndarray, points: int = LIMIT_CHECK_POINTS
-                              ) -> list[dict[str, Any]]:
+    def limits_between_points(self, sol: Solution, p: np.ndarray, points: int = LIMIT_CHECK_POINTS,
+                              outputs: list[dict[str, np.ndarray]] | None = None) -> list[dict[str, Any]]:
         """Every path limit of every phase checked along the solution's own polynomials, where the NLP
         does not look: at ``points`` equally spaced times of each interval, its start (the control
         polynomial extrapolated) and its end included (:func:`hepsopt.ocp.refine.path_excess`). One
         entry per phase and limit: ``excess`` (the quantity minus its limit at the worst point, in
         ``unit``; negative, the least margin), ``relative`` (that over the limit's largest size in the
         phase: T_max, P_max, the top speed, mu*N_rear at the nodes, the weight for the front axle's
-        load) and where (``t_s``, ``s_m``)."""
+        load) and where (``t_s``, ``s_m``). ``outputs``: the solution's :meth:`phase_outputs`, when the
+        caller has them."""
         entries: list[dict[str, Any]] = []
         for k, ph in enumerate(sol.phases):
             mp = self.phases[k]
             if mp.ocp.path is None or not mp.ocp.path_names:
                 continue
             excess, t, x = path_excess(mp.ocp, ph, p, points)
-            out = self.phase_outputs(k, sol, p)  # the limits' sizes, from the nodes
+            out = outputs[k] if outputs is not None else self.phase_outputs(k, sol, p)  # the limits' sizes
             veh = egress_phases.phase_vehicle(mp.name, p)
             size = {"torque": float(np.max(out["T_max"])), "power": float(np.max(out["P_max"])),
                     "prop_speed": veh.max_speed_rad_s, "wheel_speed": veh.max_speed_rad_s,
@@ -527,10 +528,12 @@ class EgressSolver:
                                 "s_m": float(x[0].ravel()[i])})
         return entries
 
-    def verify(self, sol: Solution, p: np.ndarray) -> dict[str, Any]:
+    def verify(self, sol: Solution, p: np.ndarray, outputs: list[dict[str, np.ndarray]] | None = None
+               ) -> dict[str, Any]:
         """Replay the optimal controls through an adaptive integrator (CVODES, rtol 1e-10, see
         :mod:`hepsopt.ocp.replay`), phase after phase from the replayed end of the previous one, and
-        compare the states at every node and the arrival time at the end distance."""
+        compare the states at every node and the arrival time at the end distance; check the path limits
+        between the points (:meth:`limits_between_points`, given the solution's ``outputs`` if there)."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
         scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1])[:scale.size])
         x0 = sol.phases[0].x[:, 0].copy()
@@ -551,7 +554,7 @@ class EgressSolver:
                 t_arrive = ph.t_start + hermite_crossing(ph.t_nodes, sim_x[0], sim_x[1], float(ends[k]))
             x0 = sim_x[:, -1]
         t_err = abs(t_arrive - sol.final_time) / sol.final_time if math.isfinite(t_arrive) else float("inf")
-        between = self.limits_between_points(sol, p)
+        between = self.limits_between_points(sol, p, outputs=outputs)
         return {"max_rel_error": max(worst, t_err), "state_rel_error": worst, "final_time_rel_error": t_err,
                 "replayed_final_time_s": t_arrive, "phases": per_phase, "limits_between_points": between,
                 "limits_between_points_per_interval": LIMIT_CHECK_POINTS,

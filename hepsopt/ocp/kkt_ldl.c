@@ -131,7 +131,6 @@ static void order_min_degree(fint n, fint nz, const fint *irn, const fint *icn, 
     /* IPOPT's augmented system lists the primal nodes (x, then the slacks) before the dual ones (the
        equality rows, then the inequality rows): the dual nodes are the longest tail of nodes with a zero
        diagonal and no edge among them */
-    fint first_dual = n;
     for (i = n - 1; i >= 0; i--) {
         if (!small[i]) break;
         fint p, ok = 1;
@@ -139,9 +138,7 @@ static void order_min_degree(fint n, fint nz, const fint *irn, const fint *icn, 
             if (oadj[p] > i && dual[oadj[p]]) ok = 0;
         if (!ok) break;
         dual[i] = 1;
-        first_dual = i;
     }
-    (void)first_dual;
     for (i = 0; i < n; i++) flags[i] = dual[i] ? FLAG_DUAL : 0;
     /* the elimination graph, without duplicate edges */
     for (i = 0; i < n; i++) {

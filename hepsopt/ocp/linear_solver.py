@@ -36,6 +36,12 @@ def choice() -> str:
     return "ldl" if wanted == "ldl" and library() is not None else "mumps"
 
 
+def serves(ipopt_options: dict[str, Any]) -> bool:
+    """Whether hepsopt's solver factorises for IPOPT options ``ipopt_options``: it is the :func:`choice`
+    and they name no ``linear_solver`` of their own."""
+    return "linear_solver" not in ipopt_options and choice() == "ldl"
+
+
 def ipopt_options() -> dict[str, Any]:
     """IPOPT options for :func:`choice` (none for MUMPS, IPOPT's default)."""
     if choice() == "mumps":

@@ -189,10 +189,10 @@ def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], 
     base = mode.removesuffix(MUMPS_FALLBACK)
     if mode != base:  # the retry of a start that failed on hepsopt's solver
         ipopt = {**ipopt_options, "linear_solver": "mumps"}
-    elif "linear_solver" in ipopt_options:
-        ipopt = dict(ipopt_options)
-    else:
+    elif linear_solver.serves(ipopt_options):
         ipopt = {**linear_solver.ipopt_options(), **ipopt_options}
+    else:
+        ipopt = dict(ipopt_options)
     ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[base])
     opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
     if derivatives is not None:
@@ -222,7 +222,7 @@ def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options
     interrupt.check()
     stats = dict(solver.stats())
     if (not stats.get("success") and stats.get("return_status") not in INTERRUPTED_STATUSES
-            and "linear_solver" not in ipopt_options and linear_solver.choice() == "ldl"):
+            and linear_solver.serves(ipopt_options)):
         iterations = int(stats.get("iter_count", 0))
         solver = solver_for(mode + MUMPS_FALLBACK)
         res = solver(**args)
