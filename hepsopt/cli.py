@@ -426,6 +426,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        from .ocp import linear_solver
+
+        said = linear_solver.notice()
+        if said:
+            print(f"hepsopt: {said}", file=sys.stderr)
         code = int(args.func(args))
         sys.stdout.flush()  # inside the try: a reader gone away shows here, not at the exit
         return code

@@ -40,10 +40,13 @@ def write_csv(meta: dict[str, Any], rows: list[dict[str, Any]], out: Path) -> Pa
     cols = [*factors, "status", *METRICS, "worker", "message"]
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([*cols, "validity"])
+        w.writerow([*cols, "validity", "linear_solver", "retries"])
         for r in rows:
             outside = "; ".join(f"{e['model']} {e['quantity']} = {e['value']:.4g}" for e in r.get("validity") or [])
-            w.writerow([*(_cell(r.get(c)) for c in cols), outside])
+            record = r.get("solver") or {}
+            retries = "; ".join(f"pass {a['pass']}: {a['reason']} ({a['linear_solver']}, {a['status']}, "
+                                f"{a['iterations']} it.)" for a in record.get("retries", []))
+            w.writerow([*(_cell(r.get(c)) for c in cols), outside, "+".join(record.get("used", [])), retries])
     return path
 
 
@@ -192,6 +195,17 @@ def _fmt(v: Any, digits: int = 4) -> str:
     return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
 
 
+def _solver_line(rows: list[dict[str, Any]]) -> str:
+    """The summary's line on the linear solvers the solved points used and their retries."""
+    records = [r.get("solver") or {} for r in rows]
+    used = sorted({u for rec in records for u in rec.get("used", [])})
+    retried = sum(bool(rec.get("retries")) for rec in records)
+    if not used:
+        return "Linear solver: not recorded (a store written before the record existed)."
+    return (f"Linear solver: {' + '.join(used)}; {retried} of {len(rows)} solved points needed a retry "
+            f"(a MUMPS fallback, an unscaled or a cold restart; `results.csv` says which).")
+
+
 def _validity_lines(rows: list[dict[str, Any]], factors: list[str]) -> list[str]:
     """Per model quantity that left its range: the points where it did and the worst of them."""
     from .physics.validity import excess, where_text
@@ -259,6 +273,7 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
             lines += ["", f"Worst verification error (replay of the optimal controls): {max(ver):.2e}."]
         times = [r["total_s"] for r in rows if r.get("total_s") is not None]
         lines += [f"Time per point: median {np.median(times):.3f} s, longest {max(times):.2f} s."]
+        lines += [_solver_line(ok)]
     lines += ["", "## Validity of the empirical models", ""]
     lines += _validity_lines(rows, factors)
     bad = [r for r in rows if r["status"] not in (*SUCCESS, "infeasible")]

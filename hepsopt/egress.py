@@ -21,8 +21,16 @@ import numpy as np
 
 from . import egress_phases, interrupt
 from .errors import InfeasibleError, InputError, SolverError
+from .ocp import linear_solver
 from .ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
-from .ocp.refine import LIMIT_CHECK_POINTS, RefinementPass, TranscriptionCache, path_excess, solve_refined
+from .ocp.refine import (
+    LIMIT_CHECK_POINTS,
+    RefinementPass,
+    TranscriptionCache,
+    path_excess,
+    retried,
+    solve_refined,
+)
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
 from .physics import slipway, thermal, validity
@@ -72,6 +80,8 @@ class SolveResult:
     extras: dict[str, Any] = field(default_factory=dict)
     #: where the solution left an empirical model's range of validity (:mod:`hepsopt.physics.validity`)
     validity: list[dict[str, Any]] = field(default_factory=list)
+    #: the linear solvers and every retry of the solve (:func:`hepsopt.ocp.linear_solver.record`)
+    solver: dict[str, Any] = field(default_factory=dict)
     #: the physical limits the model preset leaves unenforced that the solution exceeds (:func:`limits_exceeded`)
     limits_exceeded: list[dict[str, Any]] = field(default_factory=list)
 
@@ -414,6 +424,7 @@ class EgressSolver:
                              validity=validity.merge(e for mp, out in zip(self.phases, outputs, strict=True)
                                                      for e in validity.assess(mp.name, out, out["t"], out["s"])))
         result.limits_exceeded = limits_exceeded(outputs, problem.phases, self.options)
+        result.solver = linear_solver.record([ps.attempts for ps in passes] if passes else [res.attempts])
         result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
                               "base_transcription": self.transcription, "solver": self})
         self._last = result
@@ -446,7 +457,10 @@ class EgressSolver:
             run = run if run is not None else self.envelope(p)
             if not run.stalled:
                 guess, _ = self._start_guess(None, p, run)
+                failed = res
                 res = self.transcription.solve(p, guess)
+                res.attempts = [*failed.attempts,
+                                *retried(res.attempts, f"retry cold from the envelope law: {failed.status}")]
                 timing["solve_s"] += res.solve_s
                 timing["iterations"] += res.iterations
         return res, run

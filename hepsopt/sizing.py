@@ -31,6 +31,7 @@ from scipy.optimize import brentq
 from . import egress_phases, phases
 from .egress import INFEASIBLE_STATUSES, EgressSolver, SolveResult, parameter_vector
 from .errors import HepsoptError, InfeasibleError, InputError, SolverError
+from .ocp import linear_solver
 from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario
 from .ocp.solution import Solution
 from .physics import thermal
@@ -89,6 +90,9 @@ class SizingResult:
     #: the packaged vehicle's motor by the same mass model (kg)
     packaged_motor_mass_kg: float = float("nan")
     codesign: CoDesignResult | None = None
+    #: the co-design rounds' linear solvers and retries (:func:`hepsopt.ocp.linear_solver.record`, one
+    #: "pass" a round); each re-solve's own record is in ``resolves``
+    solver: dict[str, Any] = field(default_factory=dict)
 
 
 class Sizer:
@@ -367,6 +371,12 @@ class Sizer:
     # --- the whole sizing ---------------------------------------------------------------------------
     def run(self, pareto: int = 0, grid: bool = True, progress: Any = None) -> SizingResult:
         """Size, verify, check on a grid and (``pareto`` > 1) trace the front; see the module docstring."""
+        self._rounds: list[list[dict[str, Any]]] = []
+        result = self._run(pareto, grid, progress)
+        result.solver = linear_solver.record(self._rounds)
+        return result
+
+    def _run(self, pareto: int, grid: bool, progress: Any) -> SizingResult:
         say = progress or (lambda _msg: None)
         timing: dict[str, float] = {}
         t0 = time.perf_counter()
@@ -389,6 +399,7 @@ class Sizer:
             nlp, owners = self.build(transient, results)
             build_s += time.perf_counter() - t1
             res = self.solve_design(nlp, transient, z0, results)
+            self._rounds.append(res.attempts)
             solve_s += res.solve_s
             iterations += res.iterations
             say(f"co-design round {round_no + 1}: {res.status} after {res.iterations} iterations, objective "

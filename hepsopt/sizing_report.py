@@ -40,6 +40,8 @@ def sizing_dict(res: SizingResult, spec: SizingSpec, model: str) -> dict[str, An
                          for k, v in res.verification.items()},
         "grid_check": {k: _num(v) for k, v in res.grid.items()} if res.grid else {},
         "pareto": res.pareto, "diagnosis": res.diagnosis, "timing": res.timing, "iterations": res.iterations,
+        "linear_solver": {"codesign": res.solver,
+                          "resolves": {name: r.solver for name, r in res.resolves.items()}},
         "mass_model": spec.mass_model, "two_speed": spec.two_speed, "model": model,
         "sizing": {"name": spec.name, "source": spec.source},
         "versions": {"hepsopt": __version__, "casadi": ca.__version__, "numpy": np.__version__,

@@ -79,7 +79,8 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "refinement": [{"pass": ps.index, "intervals": ps.intervals, "max_error": ps.max_error,
                         "iterations": ps.iterations, "status": ps.status, "build_s": ps.build_s,
                         "solve_s": ps.solve_s, "corner_intervals": ps.corners,
-                        "intervals_over_limits": ps.over_limits} for ps in res.passes],
+                        "intervals_over_limits": ps.over_limits, "attempts": ps.attempts} for ps in res.passes],
+        "linear_solver": res.solver,
         "timing": res.timing, "iterations": res.iterations, "ipopt_status": res.ipopt_status,
         "problem": {"name": problem.name, "source": problem.source, "phases": list(problem.phases),
                     "objective": problem.objective, "parameters": problem.parameters, "mesh": problem.mesh,
@@ -111,6 +112,17 @@ def write_solution(res: SolveResult, problem: Problem, vehicle: Vehicle, model: 
                 w.writerow([name, f"{o['t'][i]:.9g}", f"{o['s'][i]:.9g}", f"{o['v'][i]:.9g}", f"{o['E_batt'][i]:.9g}",
                             *(f"{o[n][i]:.9g}" if n in o else "" for n in names)])
     return [jpath, cpath]
+
+
+def solver_line(record: dict[str, Any]) -> str:
+    """The summary's line on the linear solver and the retries (:func:`hepsopt.ocp.linear_solver.record`)."""
+    if not record:
+        return "linear solver    not recorded"
+    retries = record.get("retries", [])
+    tail = "no retry" if not retries else "; ".join(
+        f"pass {a['pass']}: {a['reason']} ({a['linear_solver']}, {a['status']}, {a['iterations']} it.)"
+        for a in retries)
+    return f"linear solver    {' + '.join(record.get('used', []))} ({record.get('why', '')}); {tail}"
 
 
 def between_points_line(verification: dict[str, Any]) -> str:
@@ -155,6 +167,7 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         f"timing           build {res.timing['build_s']:.2f} s, solve {res.timing['solve_s']:.2f} s, "
         f"verify {res.timing['verify_s']:.2f} s",
         f"iterations       {res.iterations}",
+        solver_line(res.solver),
         f"validity         {len(res.validity)} model range(s) left" + (
             ": " + "; ".join(f"{e['model']} {e['quantity']}" for e in res.validity) if res.validity else ""),
     ]

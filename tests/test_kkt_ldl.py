@@ -120,8 +120,23 @@ def test_ipopt_with_it_finds_the_optimum_mumps_finds(monkeypatch):
 
 def test_an_unknown_solver_choice_names_the_variable(monkeypatch):
     monkeypatch.setenv(linear_solver.ENV, "ma57")
-    with pytest.raises(InputError, match="HEPSOPT_LINEAR_SOLVER='ma57': allowed ldl or mumps"):
+    with pytest.raises(InputError, match=r"HEPSOPT_LINEAR_SOLVER='ma57': allowed mumps \(the default\) or ldl"):
         linear_solver.choice()
+
+
+def test_mumps_is_the_default_and_ldl_is_opt_in(monkeypatch):
+    """MUMPS unless ``ldl`` is asked for; ``ldl`` asked for but not built falls back to MUMPS and says why,
+    on every run (:func:`linear_solver.notice`)."""
+    monkeypatch.delenv(linear_solver.ENV, raising=False)
+    assert linear_solver.choice() == "mumps" and linear_solver.ipopt_options() == {}
+    assert linear_solver.reason() == "MUMPS (the default)" and linear_solver.notice() is None
+    monkeypatch.setenv(linear_solver.ENV, "ldl")
+    assert linear_solver.choice() == "ldl" and linear_solver.name_for(linear_solver.ipopt_options()) == "ldl"
+    monkeypatch.setattr(linear_solver, "library", lambda: None)
+    assert linear_solver.choice() == "mumps"
+    for _ in range(2):
+        assert linear_solver.notice() == ("note: MUMPS: HEPSOPT_LINEAR_SOLVER=ldl, but hepsopt's KKT solver was "
+                                          "not built at install (no C compiler)")
 
 
 @pytest.mark.slow
@@ -141,5 +156,11 @@ def test_a_solve_that_fails_on_it_is_solved_again_on_mumps(monkeypatch):
                         lambda: {"linear_solver": "ma27", "hsllib": "/nonexistent/libkkt_ldl.so"})
     res = EgressSolver(problem).solve(problem.vehicle(), verify=False)
     assert res.status == "optimal" and all(ps.status == "Solve_Succeeded" for ps in res.passes)
+    # every pass: the failed attempt on hepsopt's solver, then MUMPS's, recorded with the cause
+    for ps in res.passes:
+        assert [a["linear_solver"] for a in ps.attempts] == ["ldl", "mumps"]
+        assert ps.attempts[1]["reason"].startswith("retry on MUMPS: ") and ps.attempts[1]["status"] == ps.status
+    assert res.solver["used"] == ["ldl", "mumps"] and len(res.solver["retries"]) == len(res.passes)
+    assert reference.solver["retries"] == [] and reference.solver["used"] == ["mumps"]
     assert res.objective == pytest.approx(reference.objective, rel=1e-10)
     assert [ps.intervals for ps in res.passes] == [ps.intervals for ps in reference.passes]

@@ -284,36 +284,10 @@ def test_a_failed_refinement_pass_is_solved_again_unscaled(monkeypatch):
     assert calls[:3] == [None, None, "unscaled"]
     assert res.status == "optimal" and res.passes[1].status == "Solve_Succeeded"
     assert res.passes[1].iterations > reference.passes[1].iterations  # the failed attempt's are counted
+    # the record names both attempts of the pass, and the retry with its cause
+    assert [a["reason"] for a in res.passes[1].attempts] == ["first", "retry unscaled: Restoration_Failed"]
+    assert [a["mode"] for a in res.passes[1].attempts] == ["cold", "unscaled"]
+    assert [(r["pass"], r["mode"]) for r in res.solver["retries"]] == [(1, "unscaled")]
+    assert res.solver["used"] == ["mumps"] and res.solver["configured"] == "mumps"
     assert res.objective == pytest.approx(reference.objective, rel=1e-5)
     assert res.collocation_error <= 1e-6
-
-
-@pytest.mark.slow
-def test_a_process_leaves_its_kernels_compiled_after_it_exits(tmp_path):
-    """The kernels a first solve queues are saved and compiled by a child forked as the process exits:
-    the process's caller gets its output and exit code, and then the libraries appear in the cache,
-    where the next process loads them (its interval Hessians are compiled functions)."""
-    import os
-    import shutil
-    import subprocess
-    import sys
-    import time
-
-    if shutil.which("cc") is None and shutil.which("gcc") is None:
-        pytest.skip("no C compiler")
-    env = {**os.environ, "HEPSOPT_KERNEL_CACHE": "on", "HEPSOPT_CACHE_DIR": str(tmp_path)}
-    code = ("from hepsopt.egress import EgressSolver; from hepsopt.problems import load_problem; "
-            "pb = load_problem('paper_transition'); r = EgressSolver(pb).solve(pb.vehicle(), verify=False); "
-            "loc = [v for k, v in r.extras['transcription'].ocp.derivative_cache.items() if k[0] != 'kernel']; "
-            "print(sorted({l.hessian.class_name() for l in loc}))")
-    first = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
-    assert first.returncode == 0 and first.stdout.strip() == "['SXFunction']", first.stderr
-    kernels = tmp_path / "kernels"
-    deadline = time.monotonic() + 240
-    while (not any(kernels.glob("*.so")) or any(kernels.glob("build_*"))) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    names = sorted(p.name for p in kernels.glob("*.so"))
-    assert sum(n.startswith("interval_transition_") for n in names) == 2, names
-    assert any("_closed_dp5_" in n for n in names), names
-    again = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
-    assert again.returncode == 0 and again.stdout.strip() == "['External']", again.stderr

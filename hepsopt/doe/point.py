@@ -84,6 +84,8 @@ class PointResult:
     worker: str = ""
     #: where the point left an empirical model's range (:mod:`hepsopt.physics.validity`)
     validity: list[dict[str, Any]] = field(default_factory=list)
+    #: the point's linear solvers and every retry (:func:`hepsopt.ocp.linear_solver.record`)
+    solver: dict[str, Any] = field(default_factory=dict)
 
 
 class _WorkerState:
@@ -119,6 +121,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
     worker = f"{os.uname().nodename}:{os.getpid()}"
     t0 = time.perf_counter()
     entries: list[dict[str, Any]] = []
+    solver_record: dict[str, Any] = {}
     try:
         problem = config.problem_at(point)
         vehicle = problem.vehicle(config.vehicle)
@@ -142,6 +145,7 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
                 del cache[:-WARM_CACHE]
             metrics = solve_metrics(res)
             entries = res.validity
+            solver_record = res.solver
         status, message = ("simulated" if config.mode == "replay" else "optimal"), ""
         solve_s = float(metrics.get("solve_s") or 0.0)
         if config.timeout_s is not None and solve_s > config.timeout_s:
@@ -156,7 +160,8 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
     except Exception as exc:  # noqa: BLE001  (a sweep records an unexpected failure and goes on)
         status, message, metrics = "failed", f"{type(exc).__name__}: {exc}", {}
     metrics.setdefault("total_s", time.perf_counter() - t0)
-    return PointResult(key, dict(point), status, message, metrics, worker, entries if status != "invalid" else [])
+    return PointResult(key, dict(point), status, message, metrics, worker, entries if status != "invalid" else [],
+                       solver_record)
 
 
 def solve_metrics(res: Any) -> dict[str, float | None]:

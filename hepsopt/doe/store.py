@@ -44,8 +44,10 @@ class Store:
         cols = ", ".join(f"{m} REAL" for m in METRICS)
         self.db.execute(f"CREATE TABLE IF NOT EXISTS points (key TEXT PRIMARY KEY, seq INTEGER, inputs TEXT, "
                         f"status TEXT, message TEXT, {cols}, worker TEXT, finished_at REAL)")
-        if "validity" not in {r[1] for r in self.db.execute("PRAGMA table_info(points)")}:
-            self.db.execute("ALTER TABLE points ADD COLUMN validity TEXT")
+        columns = {r[1] for r in self.db.execute("PRAGMA table_info(points)")}
+        for column in ("validity", "solver"):  # columns added after the first stores
+            if column not in columns:
+                self.db.execute(f"ALTER TABLE points ADD COLUMN {column} TEXT")
         self.db.execute("CREATE TABLE IF NOT EXISTS boundary (key TEXT PRIMARY KEY, slipway_angle_deg REAL, "
                         "group_value REAL, friction_min REAL, status TEXT, evaluations INTEGER)")
         self.db.commit()
@@ -67,11 +69,12 @@ class Store:
     def add(self, result: PointResult, seq: int) -> None:
         """Record one point (and commit)."""
         values = [result.metrics.get(m) for m in METRICS]
-        names = ("key", "seq", "inputs", "status", "message", *METRICS, "worker", "finished_at", "validity")
+        names = ("key", "seq", "inputs", "status", "message", *METRICS, "worker", "finished_at", "validity", "solver")
         self.db.execute(f"INSERT OR REPLACE INTO points ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
                         [result.key, seq, json.dumps(result.inputs), result.status, result.message,
                          *[None if v is None or (isinstance(v, float) and not math.isfinite(v)) else float(v)
-                           for v in values], result.worker, time.time(), json.dumps(result.validity)])
+                           for v in values], result.worker, time.time(), json.dumps(result.validity),
+                         json.dumps(result.solver)])
         self.db.commit()
 
     def rows(self) -> list[dict[str, Any]]:
@@ -83,6 +86,7 @@ class Store:
             r = dict(zip(names, row, strict=True))
             r.update(json.loads(r.pop("inputs")))
             r["validity"] = json.loads(r["validity"]) if r.get("validity") else []
+            r["solver"] = json.loads(r["solver"]) if r.get("solver") else {}
             out.append(r)
         return out
 

@@ -85,6 +85,8 @@ class CoDesignResult:
     w: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     lam_x: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     lam_g: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
+    #: every IPOPT attempt of the solve (:func:`hepsopt.ocp.multiphase.attempt_record`)
+    attempts: list[dict] = field(default_factory=list)
 
 
 class CoDesignNLP:
@@ -230,4 +232,4 @@ class CoDesignNLP:
                               design=w[:self.design.n] * self.design.scale, metrics=np.asarray(m).ravel(),
                               constraints=np.asarray(c).ravel(), constraint_multipliers=lam_g[self.n_trajectory_rows:],
                               solutions=sols, solve_s=elapsed, w=w, lam_x=np.asarray(res["lam_x"]).ravel(),
-                              lam_g=lam_g)
+                              lam_g=lam_g, attempts=list(stats.get("attempts", [])))

@@ -5,28 +5,44 @@ degree (:mod:`hepsopt.ocp.derivatives`), evaluated once per interval at every IP
 CasADi's SX virtual machine evaluates them three to four times slower than the same code compiled
 by a C compiler, and building them (an SX Hessian per phase) is most of a first NLP build. So:
 
-- :func:`load` gives a function's compiled twin when the cache holds it (with the arrays stored
-  beside it, :func:`load_arrays`), and the caller skips building it;
-- otherwise the caller builds the SX function and :func:`schedule` queues it: when the process
-  exits (a child forked then saves and compiles it), or when a sweep worker calls :func:`flush` after a
-  point (one detached process at the lowest priority, ``python -m hepsopt.ocp.compiled``, not waited
-  for), its C code is written and compiled.
-  The first solve on a machine is not slowed; the next ones load the libraries.
+- :func:`load` gives a function's compiled twin when the cache holds a validated library of it (with
+  the arrays stored beside it, :func:`load_arrays`), and the caller skips building it;
+- otherwise the caller builds the SX function and :func:`schedule` queues it: when the process exits,
+  or when a sweep worker calls :func:`flush` after a point, the queued functions are saved and one
+  detached process at the lowest priority (``python -m hepsopt.ocp.compiled``, not waited for)
+  writes their C code and compiles them. The first solve on a machine is not slowed; the next ones
+  load the libraries.
 
 The compiled code does the same operations in the same order (no fast-math, no contraction into fused
 multiply-adds), so its results equal the SX machine's bit for bit (tested): a solve's answer does
 not depend on the state of the cache. A key is a SHA-256 of what the function is made from (the
 kernel's serialised form and the other inputs the caller names), CasADi's version and the compiler
-command, so another model, option, degree or CasADi version is another file. Files are written under
-a temporary name and renamed into place, so concurrent sweep workers are safe; a library that does
-not load is removed and rebuilt. ``HEPSOPT_KERNEL_CACHE=off`` (or no C compiler) turns the cache
-off; ``HEPSOPT_CACHE_DIR`` moves it.
+command, so another model, option, degree or CasADi version is another file.
+
+A cache must never break a run:
+
+- **Validated before use.** The compiler process loads each new library itself and evaluates it
+  against the SX function it came from (bit for bit, at fixed pseudo-random inputs) before it moves
+  it into place, then writes its SHA-256 beside it (``NAME.so.sha256``). :func:`load` opens only a
+  library whose checksum file exists and matches: a truncated or damaged file (which would crash
+  the process inside ``dlopen``, SIGBUS) is never loaded; it is removed and compiled again.
+- **Read-only works.** A cache folder this process cannot write is used for loading only; nothing
+  is queued, nothing is removed.
+- **No debris.** Every work folder names its compiler process (``owner.pid``); one whose process is
+  gone (killed mid-build) or that is older than :data:`STALE_S` is removed by the next process that
+  looks at the cache, and so are temporary files left by a killed write.
+- **Bounded.** After each build the least recently used entries (a load marks its entry used) are
+  evicted until the cache is at most ``HEPSOPT_CACHE_MAX_MB`` megabytes (default
+  :data:`DEFAULT_MAX_MB`).
+
+Files are written under a temporary name and renamed into place, so concurrent sweep workers are
+safe. ``HEPSOPT_KERNEL_CACHE=off`` (or no C compiler) turns the cache off; ``HEPSOPT_CACHE_DIR``
+moves it.
 """
 
 from __future__ import annotations
 
 import atexit
-import functools
 import hashlib
 import json
 import os
@@ -34,32 +50,56 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
+import time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from .toolchain import cache_root, compiler, kernel_cache_off
+
 #: the compiler flags: optimised, position-independent, IEEE arithmetic kept (no -ffast-math) and no
 #: fused multiply-adds, so the compiled code rounds exactly as CasADi's SX machine does
 CFLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
+#: the cache's size bound in megabytes when ``HEPSOPT_CACHE_MAX_MB`` is not set (the kernels of one
+#: problem take 1-3 MB)
+DEFAULT_MAX_MB = 256.0
+#: a work folder or temporary file older than this (seconds) is debris whatever its owner (a build
+#: takes well under a minute)
+STALE_S = 3600.0
+#: the suffix of a library's checksum file
+CHECK = ".sha256"
 
 _pending: list[tuple[ca.Function, Path]] = []
+#: libraries whose checksum this process has verified, with the (inode, size, mtime, ctime) it verified
+_verified: dict[Path, tuple[int, int, int, int]] = {}
+#: cache folders this process has cleaned of debris
+_cleaned: set[Path] = set()
 
 
 def cache_dir() -> Path | None:
     """Where compiled kernels are kept; None when the cache is off or there is no C compiler."""
-    if os.environ.get("HEPSOPT_KERNEL_CACHE", "on").lower() in ("off", "0", "no", "false") or _compiler() is None:
+    if kernel_cache_off() or compiler() is None:
         return None
-    root = os.environ.get("HEPSOPT_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "hepsopt")
-    return Path(root) / "kernels"
+    return cache_root() / "kernels"
 
 
-@functools.lru_cache(maxsize=1)
-def _compiler() -> str | None:
-    """The C compiler (``$CC``, ``cc`` or ``gcc``), looked up once."""
-    return shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc")
+def max_bytes() -> int:
+    """The cache's size bound (``HEPSOPT_CACHE_MAX_MB``, default :data:`DEFAULT_MAX_MB`), in bytes."""
+    text = os.environ.get("HEPSOPT_CACHE_MAX_MB", "").strip()
+    try:
+        mb = float(text) if text else DEFAULT_MAX_MB
+    except ValueError:
+        mb = DEFAULT_MAX_MB
+    return int(max(mb, 0.0) * 1e6)
+
+
+def writable(root: Path) -> bool:
+    """Whether this process can write the cache folder ``root`` (or create it)."""
+    probe = root
+    while not probe.exists() and probe.parent != probe:
+        probe = probe.parent
+    return os.access(probe, os.W_OK)
 
 
 def cache_key(*parts: str) -> str | None:
@@ -67,7 +107,7 @@ def cache_key(*parts: str) -> str | None:
     if cache_dir() is None:
         return None
     digest = hashlib.sha256()
-    for part in (*parts, ca.__version__, os.path.basename(_compiler() or ""), *CFLAGS):
+    for part in (*parts, ca.__version__, os.path.basename(compiler() or ""), *CFLAGS):
         digest.update(part.encode())
         digest.update(b"\0")
     return digest.hexdigest()[:32]
@@ -79,60 +119,129 @@ def _path(name: str, key: str, suffix: str) -> Path:
     return root / f"{name}_{key}{suffix}"
 
 
+def _digest(path: Path) -> str:
+    with path.open("rb") as fh:
+        return hashlib.file_digest(fh, "sha256").hexdigest()
+
+
+def _state(path: Path) -> str:
+    """``ok`` when the library ``path`` is the one its compiler validated (its checksum file matches),
+    ``bad`` when it is not, ``unchecked`` while it has no checksum file (a library from before
+    checksums, or one whose checksum is being moved into place)."""
+    try:
+        st = path.stat()
+        stamp = (st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+        if _verified.get(path) == stamp:
+            return "ok"
+        recorded = (path.parent / (path.name + CHECK)).read_text().split()
+    except FileNotFoundError:
+        return "unchecked"
+    except OSError:
+        return "bad"
+    try:
+        ok = len(recorded) == 2 and recorded[1] == str(st.st_size) and recorded[0] == _digest(path)
+    except OSError:
+        return "bad"
+    if ok:
+        _verified[path] = stamp
+    return "ok" if ok else "bad"
+
+
+def _discard(path: Path) -> None:
+    """Remove a library and its checksum (nothing where the cache is read-only)."""
+    _verified.pop(path, None)
+    for p in (path, path.parent / (path.name + CHECK)):
+        try:
+            p.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
+def _mark_used(path: Path) -> None:
+    """Record a use of the library ``path`` (its checksum file's time: the eviction's order)."""
+    try:
+        os.utime(path.parent / (path.name + CHECK))
+    except OSError:
+        pass
+
+
 def load(name: str, key: str | None) -> ca.Function | None:
-    """The compiled function ``name`` of ``key`` from the cache, or None."""
+    """The compiled function ``name`` of ``key`` from the cache, or None: only a library whose
+    checksum matches the one its compiler recorded after validating it is loaded; one whose checksum
+    does not match is removed (where the cache is writable), and either is compiled again."""
     if key is None:
         return None
     path = _path(name, key, ".so")
+    clean(path.parent)
     if not path.exists():
         return None
-    try:
-        return ca.external(name, str(path))
-    except RuntimeError:  # a broken file: drop it, it is compiled again
-        path.unlink(missing_ok=True)
+    state = _state(path)
+    if state != "ok":
+        if state == "bad":
+            _discard(path)
         return None
+    try:
+        function = ca.external(name, str(path))
+    except RuntimeError:  # does not load after all: drop it, it is compiled again
+        _discard(path)
+        return None
+    _mark_used(path)
+    return function
 
 
 def load_arrays(key: str | None) -> dict[str, np.ndarray] | None:
-    """The integer arrays stored with ``key`` (:func:`save_arrays`), or None."""
+    """The integer arrays stored with ``key`` (:func:`save_arrays`), or None (also for a damaged file)."""
     if key is None:
         return None
     path = _path("arrays", key, ".npz")
     try:
         with np.load(path) as data:
-            return {k: data[k] for k in data.files}
-    except (OSError, ValueError):
+            arrays = {k: data[k] for k in data.files}
+    except Exception:  # noqa: BLE001  (missing, truncated or not an archive: built again)
         return None
+    _mark_file_used(path)
+    return arrays
+
+
+def _mark_file_used(path: Path) -> None:
+    try:
+        os.utime(path)
+    except OSError:
+        pass
 
 
 def save_arrays(key: str | None, **arrays: np.ndarray) -> None:
-    """Store integer arrays with ``key`` (atomically)."""
+    """Store integer arrays with ``key`` (atomically; nothing where the cache is not writable)."""
     if key is None:
         return
     path = _path("arrays", key, ".npz")
+    tmp = None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz")
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="tmp_", suffix=".npz")
         with os.fdopen(fd, "wb") as fh:
             np.savez(fh, **arrays)
         os.replace(tmp, path)
     except OSError:  # a read-only or full cache folder: no cache
-        return
+        if tmp is not None:
+            Path(tmp).unlink(missing_ok=True)
 
 
 def schedule(function: ca.Function, key: str | None) -> None:
-    """Queue ``function`` to be compiled into the cache under ``key`` when this process exits."""
+    """Queue ``function`` to be compiled into the cache under ``key`` when this process exits (nothing
+    where the cache is read-only)."""
     if key is None:
         return
-    _pending.append((function, _path(function.name(), key, ".so")))
+    path = _path(function.name(), key, ".so")
+    if writable(path.parent):
+        _pending.append((function, path))
 
 
-def flush(wait: bool = False) -> None:
+def flush(wait: bool = False) -> subprocess.Popen | None:
     """Save the queued functions and start one detached, lowest-priority process compiling them
-    (``wait``: compile here and now)."""
+    (``wait``: compile here and now). Returns the compiler process, if one was started."""
     jobs = _take_pending()
-    if jobs:
-        _save_and_build(jobs, wait)
+    return _save_and_build(jobs, wait) if jobs else None
 
 
 def _take_pending() -> list[tuple[ca.Function, Path]]:
@@ -143,45 +252,19 @@ def _take_pending() -> list[tuple[ca.Function, Path]]:
 
 
 def _flush_at_exit() -> None:
-    """:func:`flush` as the process ends: where it can, a forked child saves and compiles the queued
-    functions after this process has gone (saving them took 0.06 s of every first ``solve``'s exit); the
-    child leaves the session, drops to the lowest priority and closes every inherited file (a caller
-    waiting on this process's output is not kept waiting)."""
-    jobs = _take_pending()
-    if not jobs:
-        return
-    if not hasattr(os, "fork") or threading.active_count() > 1:  # a fork would copy other threads' locks
-        _save_and_build(jobs, wait=False)
-        return
+    """:func:`flush` as the process ends. A detached process (a new session, stdin/stdout/stderr on
+    /dev/null, so a caller waiting on this process's output is not kept waiting) compiles; no fork
+    (Python 3.12 refuses a fork at interpreter shutdown, and a fork copies other threads' locks)."""
     try:
-        pid = os.fork()
-    except OSError:
-        _save_and_build(jobs, wait=False)
-        return
-    if pid != 0:
-        return
-    try:  # the child
-        os.setsid()
-        null = os.open(os.devnull, os.O_RDWR)
-        for fd in (0, 1, 2):
-            os.dup2(null, fd)
-        os.closerange(3, _max_fd())
-        os.nice(19)
-        _save_and_build(jobs, wait=True)
-    finally:
-        os._exit(0)
+        flush()
+    except Exception:  # noqa: BLE001  (the cache is an optimisation: it never fails the process's exit)
+        pass
 
 
-def _max_fd() -> int:
-    try:
-        return int(os.sysconf("SC_OPEN_MAX"))
-    except (AttributeError, ValueError, OSError):
-        return 1024
-
-
-def _save_and_build(jobs: list[tuple[ca.Function, Path]], wait: bool) -> None:
+def _save_and_build(jobs: list[tuple[ca.Function, Path]], wait: bool) -> subprocess.Popen | None:
     """Save ``jobs`` in a new work folder of the cache, then compile them here (``wait``) or in a
     detached, lowest-priority process."""
+    work = None
     try:
         root = jobs[0][1].parent
         root.mkdir(parents=True, exist_ok=True)
@@ -192,14 +275,17 @@ def _save_and_build(jobs: list[tuple[ca.Function, Path]], wait: bool) -> None:
             function.save(str(saved))
             manifest.append([str(saved), function.name(), str(path)])
         (work / "manifest.json").write_text(json.dumps(manifest))
-    except OSError:
-        return
-    if wait:
-        build(work)
-        return
-    nice = ["nice", "-n", "19"] if shutil.which("nice") else []
-    subprocess.Popen([*nice, sys.executable, "-m", "hepsopt.ocp.compiled", str(work)], stdin=subprocess.DEVNULL,
-                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        if wait:
+            build(work)
+            return None
+        nice = ["nice", "-n", "19"] if shutil.which("nice") else []
+        return subprocess.Popen([*nice, sys.executable, "-m", "hepsopt.ocp.compiled", str(work)],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                start_new_session=True)
+    except OSError:  # a full or read-only folder, no process to start: no cache, and no debris
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
+        return None
 
 
 _resolved: dict[ca.Function, ca.Function] = {}
@@ -227,23 +313,142 @@ def compile_pending() -> None:
     _resolved.clear()
 
 
-def build(work: Path) -> None:
-    """Compile the functions a :func:`flush` saved in ``work`` into the cache, then remove ``work``."""
-    cc = _compiler()
+def _alive(pid: int) -> bool:
     try:
-        for saved, name, dest in json.loads((work / "manifest.json").read_text()):
-            if cc is None or Path(dest).exists():
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True
+    return True
+
+
+def clean(root: Path | None, force: bool = False) -> list[Path]:
+    """Remove the debris of killed builds from the cache folder ``root``: work folders whose compiler
+    process is gone (or never started and older than a minute), anything older than
+    :data:`STALE_S`, temporary files of interrupted writes; once per folder and process unless
+    ``force``. Returns what was removed (nothing where the folder is read-only)."""
+    if root is None or (root in _cleaned and not force):
+        return []
+    _cleaned.add(root)
+    removed: list[Path] = []
+    if not root.is_dir() or not writable(root):
+        return removed
+    now = time.time()
+    for entry in root.iterdir():
+        try:
+            age = now - entry.stat().st_mtime
+            if entry.name.startswith("build_") and entry.is_dir():
+                try:
+                    owner = int((entry / "owner.pid").read_text().split()[0])
+                    stale = not _alive(owner) or age > STALE_S
+                except (OSError, ValueError, IndexError):  # its compiler has not started (yet)
+                    stale = age > 60.0
+                if stale:
+                    shutil.rmtree(entry, ignore_errors=True)
+                    removed.append(entry)
+            elif (entry.name.startswith("tmp_") and age > STALE_S) or (
+                    entry.name.endswith(".so" + CHECK) and age > 60.0
+                    and not (root / entry.name.removesuffix(CHECK)).exists()):
+                entry.unlink(missing_ok=True)  # an interrupted write, a checksum without its library
+                removed.append(entry)
+        except OSError:
+            continue
+    return removed
+
+
+def _entries(root: Path) -> list[tuple[float, int, list[Path]]]:
+    """The cache's entries: (last use, bytes, files); a library with its checksum is one entry."""
+    out = []
+    for path in root.iterdir():
+        try:
+            if path.suffix == ".so":
+                check = path.parent / (path.name + CHECK)
+                files = [path, check] if check.exists() else [path]
+                used = files[-1].stat().st_mtime  # the checksum's time: its build, then each load
+            elif path.suffix == ".npz" and path.name.startswith("arrays_"):
+                files, used = [path], path.stat().st_mtime
+            else:
                 continue
+            out.append((used, sum(p.stat().st_size for p in files), files))
+        except OSError:
+            continue
+    return out
+
+
+def evict(root: Path | None, limit: int | None = None) -> list[Path]:
+    """Remove the least recently used entries of the cache folder ``root`` until it holds at most
+    ``limit`` bytes (default :func:`max_bytes`); returns the files removed."""
+    if root is None or not root.is_dir() or not writable(root):
+        return []
+    limit = max_bytes() if limit is None else limit
+    entries = sorted(_entries(root), key=lambda e: e[0])
+    total = sum(e[1] for e in entries)
+    removed: list[Path] = []
+    for _, size, files in entries:
+        if total <= limit:
+            break
+        for p in files:
+            try:
+                p.unlink(missing_ok=True)
+                removed.append(p)
+            except OSError:
+                pass
+        total -= size
+    return removed
+
+
+#: the inputs a new library is validated at (pseudo-random, fixed)
+_VALIDATION_SEED = 20261219
+
+
+def validate(library: Path, name: str, reference: ca.Function) -> bool:
+    """Whether the compiled ``library`` loads and gives ``reference``'s outputs bit for bit at fixed
+    pseudo-random inputs (run in the compiler process, never in a solve)."""
+    try:
+        compiled_fn = ca.external(name, str(library))
+    except RuntimeError:
+        return False
+    rng = np.random.default_rng(_VALIDATION_SEED)
+    args = [ca.DM(reference.sparsity_in(i), rng.uniform(0.5, 1.5, reference.nnz_in(i)))
+            for i in range(reference.n_in())]
+    try:
+        got, want = compiled_fn.call(args), reference.call(args)
+    except RuntimeError:
+        return False
+    return all(np.array_equal(np.asarray(g), np.asarray(w), equal_nan=True) for g, w in zip(got, want, strict=True))
+
+
+def build(work: Path) -> None:
+    """Compile the functions a :func:`flush` saved in ``work`` into the cache, validate each library
+    (:func:`validate`), move it into place with its checksum, remove ``work`` and evict to the size
+    bound."""
+    cc = compiler()
+    root = work.parent
+    try:
+        (work / "owner.pid").write_text(str(os.getpid()))
+        clean(root, force=True)
+        for saved, name, dest in json.loads((work / "manifest.json").read_text()):
+            dest = Path(dest)
+            if cc is None or (dest.exists() and _state(dest) == "ok"):
+                continue
+            reference = ca.Function.load(saved)
             source = work / f"{name}.c"
             generator = ca.CodeGenerator(source.name, {"with_header": False})
-            generator.add(ca.Function.load(saved))
+            generator.add(reference)
             generator.generate(str(work) + os.sep)
-            library = work / Path(dest).name
+            library = work / dest.name
             done = subprocess.run([cc, *CFLAGS, str(source), "-o", str(library)], capture_output=True)
-            if done.returncode == 0:
-                os.replace(library, dest)
+            if done.returncode != 0 or not validate(library, name, reference):
+                continue
+            check = work / (dest.name + CHECK)
+            check.write_text(f"{_digest(library)} {library.stat().st_size}\n")
+            _discard(dest)  # a damaged one in the way
+            os.replace(library, dest)
+            os.replace(check, dest.parent / (dest.name + CHECK))  # last: the library is now trusted
     finally:
         shutil.rmtree(work, ignore_errors=True)
+    evict(root)
 
 
 if __name__ == "__main__":  # the detached compiler process

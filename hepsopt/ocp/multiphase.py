@@ -157,6 +157,9 @@ class NLPResult:
     lam_g: np.ndarray
     solve_s: float
     solution: Solution
+    #: every IPOPT attempt this result took, in order (:func:`attempt_record`): the linear solver, the
+    #: start mode, the status, the iterations and why it ran
+    attempts: list[dict[str, Any]] = field(default_factory=list)
 
 
 #: IPOPT defaults: a tight tolerance, and "acceptable" once the objective has stopped moving with the
@@ -186,14 +189,7 @@ def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], 
     :data:`MUMPS_FALLBACK` (:func:`run_ipopt`'s retry on MUMPS). ``derivatives``: IPOPT's
     ``grad_f``, ``jac_g`` and ``hess_lag`` (:func:`hepsopt.ocp.derivatives.derivative_functions`);
     without them the NLP is expanded to SX and CasADi differentiates it."""
-    base = mode.removesuffix(MUMPS_FALLBACK)
-    if mode != base:  # the retry of a start that failed on hepsopt's solver
-        ipopt = {**ipopt_options, "linear_solver": "mumps"}
-    elif linear_solver.serves(ipopt_options):
-        ipopt = {**linear_solver.ipopt_options(), **ipopt_options}
-    else:
-        ipopt = dict(ipopt_options)
-    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[base])
+    ipopt = ipopt_for_mode(ipopt_options, mode)
     opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
     if derivatives is not None:
         opts.update(structured_options(derivatives))
@@ -202,6 +198,29 @@ def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], 
 
 #: the suffix of a start mode that solves on MUMPS (:func:`run_ipopt`)
 MUMPS_FALLBACK = "+mumps"
+
+
+def ipopt_for_mode(ipopt_options: dict[str, Any], mode: str) -> dict[str, Any]:
+    """The IPOPT options of :func:`ipopt_solver`'s instance for ``mode``: the linear solver's, the
+    caller's, then the start mode's."""
+    base = mode.removesuffix(MUMPS_FALLBACK)
+    if mode != base:  # the retry of a start that failed on hepsopt's solver
+        ipopt = {**ipopt_options, "linear_solver": "mumps"}
+    elif linear_solver.serves(ipopt_options):
+        ipopt = {**linear_solver.ipopt_options(), **ipopt_options}
+    else:
+        ipopt = dict(ipopt_options)
+    ipopt.update({"cold": {}, "primal": PRIMAL_IPOPT, "warm": WARM_IPOPT, "unscaled": UNSCALED_IPOPT}[base])
+    return ipopt
+
+
+def attempt_record(ipopt_options: dict[str, Any], mode: str, stats: dict[str, Any], reason: str) -> dict[str, Any]:
+    """One IPOPT attempt as recorded with a solve: its start mode, linear solver, status, iterations
+    and why it ran (``first`` or the retry's cause)."""
+    return {"mode": mode.removesuffix(MUMPS_FALLBACK),
+            "linear_solver": linear_solver.name_for(ipopt_for_mode(ipopt_options, mode)),
+            "status": str(stats.get("return_status", "unknown")), "iterations": int(stats.get("iter_count", 0)),
+            "reason": reason}
 #: IPOPT's statuses of a solve a Ctrl-C (:mod:`hepsopt.interrupt`) or its wall-time limit (a sweep's
 #: ``--timeout``) stopped: never solved again
 INTERRUPTED_STATUSES = ("NonIpopt_Exception_Thrown", "User_Requested_Stop", "Maximum_WallTime_Exceeded",
@@ -211,7 +230,8 @@ INTERRUPTED_STATUSES = ("NonIpopt_Exception_Thrown", "User_Requested_Stop", "Max
 def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options: dict[str, Any],
               args: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any], float, np.ndarray]:
     """Solve from ``args`` on the IPOPT instance ``solver_for(mode)``: (its result, its stats with
-    ``iter_count`` summed over the attempts, the seconds, the primal solution). A solve that fails on
+    ``iter_count`` summed over the attempts and its ``attempts``, each an :func:`attempt_record`; the
+    seconds; the primal solution). A solve that fails on
     hepsopt's KKT solver is solved once more from the same start on MUMPS (``mode`` +
     :data:`MUMPS_FALLBACK`): IPOPT's path differs with the solver, and over a 100-point sweep of
     ``paper_transition`` two points that converge on MUMPS failed on hepsopt's solver. A solve a Ctrl-C
@@ -221,14 +241,19 @@ def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options
     res = solver(**args)
     interrupt.check()
     stats = dict(solver.stats())
+    attempts = [attempt_record(ipopt_options, mode, stats, "first")]
     if (not stats.get("success") and stats.get("return_status") not in INTERRUPTED_STATUSES
             and linear_solver.serves(ipopt_options)):
         iterations = int(stats.get("iter_count", 0))
+        failed = str(stats.get("return_status", "unknown"))
         solver = solver_for(mode + MUMPS_FALLBACK)
         res = solver(**args)
         interrupt.check()
         stats = dict(solver.stats())
+        attempts.append(attempt_record(ipopt_options, mode + MUMPS_FALLBACK, stats,
+                                       f"retry on MUMPS: {failed} on hepsopt's LDL^T"))
         stats["iter_count"] = int(stats.get("iter_count", 0)) + iterations
+    stats["attempts"] = attempts
     elapsed = time.perf_counter() - t0
     return res, stats, elapsed, np.asarray(res["x"]).ravel()
 
@@ -619,7 +644,7 @@ class Transcription:
                          iterations=int(stats.get("iter_count", -1)),
                          objective=float(res["f"]) * self.objective_scale, w=w,
                          lam_x=np.asarray(res["lam_x"]).ravel(), lam_g=np.asarray(res["lam_g"]).ravel(),
-                         solve_s=elapsed, solution=self.unpack(w))
+                         solve_s=elapsed, solution=self.unpack(w), attempts=list(stats.get("attempts", [])))
 
     def constraint_values(self, w: np.ndarray, params: np.ndarray) -> dict[str, np.ndarray]:
         """The constraint rows (scaled units) at ``w``, by block name (``phase.path``, ``boundary``, ...)."""

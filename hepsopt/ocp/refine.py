@@ -14,7 +14,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -131,6 +131,8 @@ class RefinementPass:
     corners: int = 0
     #: intervals whose polynomials pass a path bound between the NLP's points (:func:`limit_intervals`)
     over_limits: int = 0
+    #: the IPOPT attempts of the pass (:func:`hepsopt.ocp.multiphase.attempt_record`), retries included
+    attempts: list[dict] = field(default_factory=list)
 
 
 #: the times per interval at which the path rows are checked along the polynomials, between the NLP's
@@ -283,7 +285,8 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
                 else [np.zeros(m.intervals, dtype=bool) for m in current.meshes])
         n_over = int(sum(o.sum() for o in over))
         passes.append(RefinementPass(index, [m.intervals for m in current.meshes], max(worst), worst,
-                                     result.iterations, result.status, build_s, result.solve_s, n_corners, n_over))
+                                     result.iterations, result.status, build_s, result.solve_s, n_corners, n_over,
+                                     list(result.attempts)))
         if not result.success or (max(worst) <= tol and n_corners == 0 and n_over == 0) or index == max_passes:
             break
         new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals, c | o)
@@ -301,7 +304,13 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
             result = current.solve(params, previous, mode="unscaled")
             result.iterations += failed.iterations
             result.solve_s += failed.solve_s
+            result.attempts = [*failed.attempts, *retried(result.attempts, f"retry unscaled: {failed.status}")]
     return current, result, passes, errs
+
+
+def retried(attempts: list[dict], reason: str) -> list[dict]:
+    """``attempts`` of a retry, the first marked with the retry's ``reason``."""
+    return [{**a, "reason": reason} if i == 0 else a for i, a in enumerate(attempts)]
 
 
 def interval_errors(ocp: MultiphaseOCP, k: int, sol: PhaseSolution, params: np.ndarray,
