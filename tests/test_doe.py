@@ -233,7 +233,10 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
         assert t == pytest.approx(single.final_time_s, rel=1e-12)  # the same NLP at the same scales
     with Store(folder / "doe.sqlite") as store:
         ver = [r["verification_error"] for r in store.rows() if r["status"] == "optimal"]
+        solvers = [r["solver"] for r in store.rows() if r["status"] == "optimal"]
     assert ver and max(ver) < 1e-4
+    # each point records its linear solver and IPOPT attempts (results.csv shows them)
+    assert len(solvers) == 3 and all(s["used"] == ["mumps"] and s["attempts"] >= 1 for s in solvers)
     # a warm-started sweep is another configuration: refused in this folder, and its answers are within the
     # spread of the NLP's local optima of the single solves (measured 3.7e-4 at 10 deg, mu 0.6: the warm start
     # from the neighbour lands on another optimum, slower), not to 1e-6

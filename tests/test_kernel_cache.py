@@ -20,7 +20,7 @@ import pytest
 
 from hepsopt.ocp import compiled, toolchain
 
-pytestmark = pytest.mark.skipif(toolchain.compiler() is None, reason="no C compiler")
+needs_cc = pytest.mark.skipif(toolchain.compiler() is None, reason="no C compiler")
 
 #: a solve in a fresh process: prints the objective and the class of the interval Hessians it used
 SOLVE = ("from hepsopt.egress import EgressSolver; from hepsopt.problems import load_problem; "
@@ -63,6 +63,7 @@ def _copy(cache: Path, to: Path) -> Path:
     return to
 
 
+@needs_cc
 @pytest.mark.slow
 def test_a_process_leaves_its_kernels_compiled_after_it_exits(warm_cache, tmp_path):
     """The kernels a first solve queues are compiled by a detached process after it exits, each with its
@@ -80,6 +81,7 @@ def test_a_process_leaves_its_kernels_compiled_after_it_exits(warm_cache, tmp_pa
     assert again.stdout.split() == [objective, "['External']"]
 
 
+@needs_cc
 @pytest.mark.slow
 def test_a_truncated_library_is_never_loaded_and_is_compiled_again(warm_cache, tmp_path):
     """A library cut to half its size (a disk that filled, a copy interrupted) made every later solve die
@@ -120,6 +122,7 @@ def _read_only_prefix(folder: Path) -> tuple[str, ...] | None:
             'exec "$0" "$@"')
 
 
+@needs_cc
 @pytest.mark.slow
 def test_a_read_only_cache_is_used_read_only(warm_cache, tmp_path):
     """A cache on a read-only file system: its libraries are loaded, nothing is written or queued, and a
@@ -146,6 +149,7 @@ def _small_function(name: str, power: float) -> ca.Function:
     return ca.Function(name, [x], [ca.sin(x) ** power + ca.exp(x[0] * x[1])])
 
 
+@needs_cc
 def test_a_killed_build_is_cleaned_up(tmp_path, monkeypatch):
     """A compiler process killed mid-build left its ``build_*`` folder forever; the next process that
     looks at the cache removes it (its owner is gone), and the kernel is built by a later process."""
@@ -174,6 +178,7 @@ def test_a_killed_build_is_cleaned_up(tmp_path, monkeypatch):
     assert compiled.load("killed_build", key) is not None
 
 
+@needs_cc
 def test_the_cache_is_bounded_least_recently_used_first(tmp_path, monkeypatch):
     """Three libraries, used in the order 2, 3, 1: with room for two, the least recently used (2) goes."""
     monkeypatch.setenv("HEPSOPT_KERNEL_CACHE", "on")
@@ -197,6 +202,7 @@ def test_the_cache_is_bounded_least_recently_used_first(tmp_path, monkeypatch):
     assert compiled.max_bytes() == sizes[0] + sizes[1] + 1
 
 
+@needs_cc
 def test_a_library_is_trusted_only_once_it_reproduces_its_function(tmp_path, monkeypatch):
     """The compiler process loads each new library and compares it with the SX function it was made from,
     bit for bit; a library of another function is not the one wanted, and is never moved into place."""
@@ -220,3 +226,17 @@ def test_a_library_is_trusted_only_once_it_reproduces_its_function(tmp_path, mon
     damaged.write_bytes(bytes(data))
     os.replace(damaged, library)
     assert compiled.load("validated", key) is None and not library.exists()
+
+
+def test_an_install_without_a_c_compiler_says_so_once(tmp_path):
+    """No ``cc`` or ``gcc`` on the PATH: the first command prints one line naming the linear solver and why
+    the kernel cache is off; the next says nothing more (a marker in the cache folder)."""
+    env = {**os.environ, "HEPSOPT_KERNEL_CACHE": "on", "HEPSOPT_CACHE_DIR": str(tmp_path),
+           "PATH": str(Path(sys.executable).parent), "CC": "no-such-cc"}
+    env.pop("HEPSOPT_LINEAR_SOLVER", None)
+    runs = [subprocess.run([sys.executable, "-m", "hepsopt", "list"], capture_output=True, text=True, env=env,
+                           timeout=120) for _ in range(2)]
+    assert [r.returncode for r in runs] == [0, 0], runs[0].stderr
+    notes = [[line for line in r.stderr.splitlines() if line.startswith("hepsopt: note:")] for r in runs]
+    assert len(notes[0]) == 1 and notes[1] == []
+    assert "no C compiler" in notes[0][0] and "MUMPS" in notes[0][0] and "kernel cache is off" in notes[0][0]

@@ -228,6 +228,11 @@ def test_shipped_sizing_meets_every_requirement_in_the_independent_checks(tmp_pa
     assert data["status"] == "optimal"
     for key in ("objective", "design", "requirements", "verification", "timing"):
         assert key in data
+    # the co-design rounds' and each re-solve's linear solvers and attempts
+    record = data["linear_solver"]
+    assert record["codesign"]["used"] == ["mumps"] and record["codesign"]["attempts"] >= 1
+    assert set(record["resolves"]) == {"slipway", "egress"}
+    assert all(r["used"] == ["mumps"] for r in record["resolves"].values())
     reqs = {r["name"]: r for r in data["requirements"]}
     # (a margin is null where the requirement has no limit: the egress need only get up)
     assert min(r["margin"] for r in reqs.values() if r["margin"] is not None) >= -1e-4

@@ -157,6 +157,13 @@ def test_cli_solve_paper_transition_writes_solution_csv_and_plots(tmp_path):
     warnings = [line for line in r.stderr.splitlines() if line.startswith("hepsopt: warning:")]
     assert len(warnings) == 2 and any("L/B = 2.28" in w for w in warnings)
     assert data["status"] == "optimal" and data["verification"]["max_rel_error"] < 1e-4
+    # the linear solver (MUMPS by default) and every IPOPT attempt, pass by pass
+    assert data["linear_solver"]["configured"] == "mumps" and data["linear_solver"]["used"] == ["mumps"]
+    assert data["linear_solver"]["attempts"] == sum(len(ps["attempts"]) for ps in data["refinement"])
+    assert all(a["linear_solver"] == "mumps" for ps in data["refinement"] for a in ps["attempts"])
+    assert [ps["iterations"] for ps in data["refinement"]] == [
+        sum(a["iterations"] for a in ps["attempts"]) for ps in data["refinement"]]
+    assert "linear solver    mumps (MUMPS (the default)); no retry" in r.stdout
     assert data["timing"]["build_s"] > 0 and data["timing"]["solve_s"] > 0
     assert data["phases"][0]["trajectory"]["s"][-1] == pytest.approx(data["phases"][1]["trajectory"]["s"][0])
     assert data["phases"][-1]["trajectory"]["s"][-1] == pytest.approx(2.391, abs=1e-8)
