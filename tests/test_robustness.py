@@ -409,6 +409,12 @@ def test_a_wheel_install_runs_from_any_folder(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True, timeout=300)
     py = str(venv / "bin" / "python")
+    if sys.prefix != sys.base_prefix:  # run from a venv: its packages are not the "system" ones; see them too
+        import site
+
+        inner = subprocess.run([py, "-c", "import site; print(site.getsitepackages()[0])"], capture_output=True,
+                               text=True, check=True).stdout.strip()
+        (Path(inner) / "outer_site.pth").write_text("\n".join(site.getsitepackages()) + "\n")
     r = subprocess.run([py, "-m", "pip", "install", "-q", "--no-deps", "--force-reinstall", str(wheel)],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr

@@ -30,8 +30,15 @@ CHOICES = ("mumps", "ldl")
 
 @lru_cache(maxsize=1)
 def library() -> Path | None:
-    """The built KKT solver library, or None when the install could not build it."""
-    found = sorted(Path(__file__).parent.glob("_kkt_ldl*.so"))
+    """The built KKT solver library (this interpreter's build first: an editable install for several
+    Pythons holds one each), or None when the install could not build it."""
+    from importlib.machinery import EXTENSION_SUFFIXES
+
+    here = Path(__file__).parent
+    for suffix in EXTENSION_SUFFIXES:
+        if (here / f"_kkt_ldl{suffix}").exists():
+            return here / f"_kkt_ldl{suffix}"
+    found = sorted(here.glob("_kkt_ldl*.so"))
     return found[0] if found else None
 
 
