@@ -36,7 +36,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .errors import InputError
+from . import interrupt
+from .errors import InfeasibleError, InputError, SolverError
 from .physics import battery, generator
 from .physics.options import ModelOptions
 from .vehicle import Vehicle
@@ -77,11 +78,13 @@ class OptimalEMS:
 
 def mission_demand(mission: Any, vehicle: Vehicle, options: ModelOptions) -> tuple[np.ndarray, np.ndarray]:
     """The step lengths (s) and the motor's electrical power (W, < 0 regenerating) of every step of a mission,
-    as the simulator drives it with the battery's power limits at every SOC and regeneration up to the charge
-    limit (the optimal EMS keeps the SOC window and shares the charge limit with the generator itself)."""
+    as the simulator drives it with what any schedule could give: the battery's discharge limit plus the
+    generator's rating, regeneration up to the battery's charge limit (``demand_only``: no SOC path is
+    simulated, so the demand never depends on one; the optimal EMS keeps the SOC window and shares the
+    limits between the battery and the generator itself)."""
     from .hybrid import Powertrain, drive_mission
 
-    return demand_of(drive_mission(mission, Powertrain(vehicle, options, "schedule", soc_window=False)))
+    return demand_of(drive_mission(mission, Powertrain(vehicle, options, "schedule", demand_only=True)))
 
 
 def demand_of(pt: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -96,9 +99,60 @@ def _bounds(p_motor: np.ndarray, vehicle: Vehicle) -> tuple[np.ndarray, np.ndarr
     hi = np.minimum(p_motor + vehicle.battery_charge_power_kw * 1e3, rated)
     if np.any(lo > hi + 1e-9):
         k = int(np.argmax(lo > hi + 1e-9))
-        raise InputError(f"step {k}: the motor's {p_motor[k] / 1e3:.2f} kW is beyond the battery's discharge limit "
-                         f"plus the generator's {rated / 1e3:g} kW")
+        raise InfeasibleError(f"infeasible: pack power: at step {k} the motor's {p_motor[k] / 1e3:.2f} kW is beyond "
+                              f"the battery's {vehicle.battery_discharge_power_kw:g} kW discharge limit plus the "
+                              f"generator's {rated / 1e3:g} kW rating")
     return lo, np.maximum(hi, lo)
+
+
+def infeasibility(dt: np.ndarray, p_motor: np.ndarray, vehicle: Vehicle, soc_final: float) -> str | None:
+    """Why no generator schedule can follow a demand within the SOC window to ``soc_final``, in one line
+    naming the binding limit (pack power, pack energy with the generator's rating, the final SOC, the
+    tank), or None where these bounds do not show it. The highest SOC any schedule can hold at each step
+    is the generator's highest power every step (the SOC capped at ``soc_max``: less generator there);
+    the lowest, its lowest (floored at ``soc_min``: the generator makes up the rest)."""
+    veh = vehicle
+    lo, hi = _bounds(p_motor, veh)  # raises for pack power
+    q, r = float(battery.charge_capacity_C(veh)), float(veh.battery_resistance_ohm)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    high = low = float(veh.soc_initial)
+    for k in range(dt.size):
+        for which, gen in (("high", hi[k]), ("low", lo[k])):
+            s = high if which == "high" else low
+            ocv = float(battery.open_circuit_voltage(s, veh))
+            p_b = float(p_motor[k] - gen)
+            if ocv * ocv - 4.0 * r * p_b < 0.0:
+                s = -math.inf
+            else:
+                s = s - float(battery.current(p_b, ocv, r)) * dt[k] / q
+            if which == "high":
+                high = min(s, veh.soc_max)
+            else:
+                low = max(s, veh.soc_min)
+        if high < veh.soc_min - 1e-9:
+            return (f"infeasible: pack energy: even with the generator at its {veh.generator_power_kw:g} kW rating "
+                    f"from the start the SOC falls below soc_min {veh.soc_min:g} at t = {t[k + 1]:.0f} s: the "
+                    f"{veh.battery_capacity_kwh:g} kWh pack cannot buffer what the generator does not cover there")
+        if low > veh.soc_max + 1e-9:
+            return (f"infeasible: pack energy: even with the generator off the SOC rises above soc_max "
+                    f"{veh.soc_max:g} at t = {t[k + 1]:.0f} s: the {veh.battery_capacity_kwh:g} kWh pack cannot "
+                    f"store the regeneration")
+    if high < soc_final - 1e-9:
+        return (f"infeasible: final SOC {soc_final:g}: the generator at its {veh.generator_power_kw:g} kW rating "
+                f"whenever the battery can take it reaches only SOC {high:.4f} by the end")
+    if low > soc_final + 1e-9:
+        return (f"infeasible: final SOC {soc_final:g}: with the generator off the regeneration leaves the SOC at "
+                f"{low:.4f} at least")
+    return None
+
+
+def tank_shortfall(fuel_kg: float, vehicle: Vehicle) -> str | None:
+    """A line naming the tank as the binding limit when ``fuel_kg`` is more than it holds, else None."""
+    held = vehicle.fuel_tank_l * vehicle.fuel_density_kg_l
+    if fuel_kg <= held * (1 + 1e-9):
+        return None
+    return (f"infeasible: tank: the least fuel the mission needs is {fuel_kg:.3f} kg "
+            f"({fuel_kg / vehicle.fuel_density_kg_l:.2f} l); the tank holds {vehicle.fuel_tank_l:g} l")
 
 
 def scaled_vehicle(vehicle: Vehicle, battery_capacity_kwh: Any, generator_power_kw: Any) -> dict[str, Any]:
@@ -260,7 +314,9 @@ class EnergyNLP:
         lbg = np.concatenate([np.zeros(q * n), np.full((m - q) * n, -np.inf)])
         ubg = np.zeros(m * n)
         t1 = time.perf_counter()
-        res = self.solver(x0=x0_a, lbx=lbx_a, ubx=ubx_a, lbg=lbg, ubg=ubg)
+        with interrupt.guard(), interrupt.quiet_solver_warning():  # a Ctrl-C is an interrupt (exit 130)
+            res = self.solver(x0=x0_a, lbx=lbx_a, ubx=ubx_a, lbg=lbg, ubg=ubg)
+            interrupt.check()
         solve_s = time.perf_counter() - t1
         stats = self.solver.stats()
         xs = np.asarray(res["x"]).ravel()
@@ -280,11 +336,22 @@ def solve_optimal_ems(dt: np.ndarray, p_motor: np.ndarray, vehicle: Vehicle, soc
     and generator."""
     veh = vehicle
     soc_end = float(veh.soc_initial) if soc_final is None else float(soc_final)
+    if not veh.soc_min <= soc_end <= veh.soc_max:
+        raise InputError(f"final SOC {soc_end:g}: allowed soc_min {veh.soc_min:g} to soc_max {veh.soc_max:g}")
+    found = infeasibility(dt, p_motor, veh, soc_end)  # before the NLP: a one-line answer in a fraction of it
+    if found:
+        raise InfeasibleError(found)
     nlp = EnergyNLP(dt, p_motor, veh, ipopt=ipopt)
     res = nlp.solve(soc_end)
     if not res.success:
-        raise InputError(f"optimal EMS: IPOPT {res.status}: no schedule keeps the SOC in [{veh.soc_min:g}, "
-                         f"{veh.soc_max:g}] and ends at {soc_end:g} within the generator's and the battery's limits")
+        if res.status in ("Infeasible_Problem_Detected", "Restoration_Failed"):
+            raise InfeasibleError(f"infeasible: optimal EMS: IPOPT {res.status}: no schedule keeps the SOC in "
+                                  f"[{veh.soc_min:g}, {veh.soc_max:g}] and ends at {soc_end:g} within the "
+                                  "generator's and the battery's limits")
+        raise SolverError(f"optimal EMS: IPOPT {res.status} after {res.iterations} iterations")
+    short = tank_shortfall(res.fuel_kg, veh)
+    if short:
+        raise InfeasibleError(short)
     return OptimalEMS(generator_W=res.generator_W, soc=res.soc, fuel_kg=res.fuel_kg, soc_final=soc_end,
                       status=res.status, iterations=res.iterations, build_s=nlp.build_s, solve_s=res.solve_s)
 
@@ -308,10 +375,17 @@ def optimal_mission(mission: Any, vehicle: Vehicle, options: ModelOptions, soc_f
 
 def dynamic_programming(dt: np.ndarray, p_motor: np.ndarray, vehicle: Vehicle, soc_final: float | None = None,
                         n_soc: int = 201, n_power: int = 41) -> tuple[float, np.ndarray]:
-    """The same problem as :func:`solve_optimal_ems` by backward dynamic programming: the SOC on a grid of
-    ``n_soc`` points over the window (the cost-to-go interpolated linearly), the generator's power on
-    ``n_power`` levels between the step's bounds, the final SOC held by a steep linear penalty. Returns
-    (the fuel kg of the forward pass of the DP policy from the initial SOC, its generator schedule W)."""
+    """The same problem as :func:`solve_optimal_ems` by backward dynamic programming, a reference for it.
+
+    The SOC on a grid of ``n_soc`` points over the window (the cost-to-go interpolated linearly), the
+    generator's power on ``n_power`` levels between the step's bounds plus the fuel map's best point (below
+    it the hull's fuel is linear, so the optimum of a step is often there or at a bound). The window and the
+    final SOC are held by steep linear penalties (kg per unit SOC outside), never by infinite costs: an
+    infinity interpolated into its neighbours would make whole regions of the grid look infeasible, and a
+    state where every option is infinite has no best option. The forward pass from the initial SOC chooses
+    each step's power again against the stored cost-to-go (on levels twice as fine), rather than
+    interpolating the grid's policy. Returns (the fuel kg of that forward pass, plus the penalty of any
+    final-SOC miss; its generator schedule W)."""
     veh = vehicle
     soc0 = float(veh.soc_initial)
     soc_end = soc0 if soc_final is None else float(soc_final)
@@ -321,29 +395,35 @@ def dynamic_programming(dt: np.ndarray, p_motor: np.ndarray, vehicle: Vehicle, s
     r = float(veh.battery_resistance_ohm)
     c = veh.generator_best_bsfc_g_kwh / 3.6e9
     penalty = 50.0 * c * veh.battery_capacity_kwh * 3.6e6  # kg per unit SOC: far above the fuel of a charge
-    cost_to_go = penalty * np.abs(grid - soc_end)
+    best = float(generator.best_power_W(veh))
     n = dt.size
-    levels = np.linspace(0.0, 1.0, n_power)
 
     def step(k: int, s: np.ndarray, gen: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         p_b = p_motor[k] - gen
         ocv = battery.open_circuit_voltage(s, veh)
-        i = battery.current(p_b, ocv, r)
+        # beyond the pack's largest power the current is taken at that power (and the step is penalised)
+        i = battery.current(np.minimum(p_b, ocv * ocv / (4.0 * r)), ocv, r)
         fuel = generator.hull_fuel_rate_kg_s(gen, veh) * dt[k]
-        return s - i * dt[k] / q, fuel
+        return s - i * dt[k] / q, fuel + penalty * np.maximum(p_b - ocv * ocv / (4.0 * r), 0.0)
 
-    policy = np.empty((n, n_soc))
+    def cost(k: int, s: np.ndarray, gen: np.ndarray, to_go: np.ndarray) -> np.ndarray:
+        s_next, fuel = step(k, s, gen)
+        outside = np.maximum(veh.soc_min - s_next, 0.0) + np.maximum(s_next - veh.soc_max, 0.0)
+        return fuel + np.interp(s_next, grid, to_go) + 10.0 * penalty * outside
+
+    def levels(k: int, count: int) -> np.ndarray:
+        return np.unique(np.concatenate([lo[k] + (hi[k] - lo[k]) * np.linspace(0.0, 1.0, count),
+                                         [min(max(best, lo[k]), hi[k])]]))
+
+    to_go = np.empty((n + 1, n_soc))
+    to_go[n] = penalty * np.abs(grid - soc_end)
     for k in range(n - 1, -1, -1):
-        gen = lo[k] + (hi[k] - lo[k]) * levels[None, :]
-        s_next, fuel = step(k, grid[:, None], gen)
-        inside = (s_next >= veh.soc_min - 1e-12) & (s_next <= veh.soc_max + 1e-12)
-        total = np.where(inside, fuel + np.interp(s_next, grid, cost_to_go), np.inf)
-        j = np.argmin(total, axis=1)
-        policy[k] = gen[0, j]
-        cost_to_go = total[np.arange(n_soc), j]
+        total = cost(k, grid[:, None], levels(k, n_power)[None, :], to_go[k + 1])
+        to_go[k] = total.min(axis=1)
     s, fuel_total, sched = soc0, 0.0, np.empty(n)
     for k in range(n):
-        gk = float(np.interp(s, grid, policy[k]))
-        s_arr, f = step(k, np.array([s]), np.array([gk]))
-        s, fuel_total, sched[k] = float(s_arr[0]), fuel_total + float(f[0]), gk
+        gen = levels(k, 2 * n_power - 1)
+        j = int(np.argmin(cost(k, np.full(gen.size, s), gen, to_go[k + 1])))
+        s_arr, f = step(k, np.array([s]), gen[j:j + 1])
+        s, fuel_total, sched[k] = float(s_arr[0]), fuel_total + float(f[0]), float(gen[j])
     return fuel_total + penalty * abs(s - soc_end), sched

@@ -238,7 +238,7 @@ def range_demand(spec: RangeSpec, vehicle: Vehicle, options: ModelOptions, centr
     free = {"battery_charge_power_kw": FIELDS["battery_charge_power_kw"].high}  # regeneration up to the motor
     driven = [drive_mission(mission, Powertrain(vehicle.replace(mass_kg=vehicle.mass_kg + dm,
                                                                curb_mass_kg=vehicle.curb_mass_kg + dm, **free),
-                                                options, "schedule", soc_window=False))
+                                                options, "schedule", demand_only=True))
               for dm in (centre_kg, centre_kg + MASS_STEP_KG, centre_kg - MASS_STEP_KG)]
     runs = [demand_of(pt) for pt in driven]
     last = driven[0]
@@ -249,7 +249,7 @@ def range_demand(spec: RangeSpec, vehicle: Vehicle, options: ModelOptions, centr
     out = RangeDemand(dt=dt, p0=p_c - centre_kg * dpdm, dpdm=dpdm, mass_kg=vehicle.mass_kg,
                       distance_km=last.ledger.distance_m / 1e3, trace_miss_s=last.ledger.time_short_s)
     if spec.egress:
-        eg = Powertrain(vehicle, options, "schedule", soc_window=False)
+        eg = Powertrain(vehicle, options, "schedule", demand_only=True)
         out.egress_time_s = eg.egress(spec.egress)
         out.egress_peak_W = float(np.max(eg.ledger.series["P_motor"]))
     out.build_s = time.perf_counter() - t0

@@ -35,7 +35,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from . import phases
-from .errors import InputError
+from .errors import InfeasibleError, InputError
 from .physics import battery, generator, motor, powertrain, propeller
 from .physics.options import ModelOptions
 from .physics.powertrain import envelope_wheel_force
@@ -126,15 +126,24 @@ class Powertrain:
     """The vehicle's series-hybrid powertrain stepping through a mission under an EMS."""
 
     def __init__(self, vehicle: Vehicle, options: ModelOptions, ems: str = "thermostat",
-                 schedule: np.ndarray | None = None, soc_window: bool = True):
+                 schedule: np.ndarray | None = None, soc_window: bool = True, demand_only: bool = False):
         """``ems`` one of :data:`RULES`; ``schedule``: the generator's electrical power (W) for each step, for
         ``schedule`` (None: 0); ``soc_window=False`` keeps the battery's power limits at every SOC (the
-        optimal EMS keeps the window as bounds of its own)."""
+        optimal EMS keeps the window as bounds of its own). With the window the battery never gives or takes
+        more than takes its SOC to ``soc_min`` or ``soc_max`` in a step (a BMS's limit): the motor then has
+        less, and the trace miss records it.
+
+        ``demand_only``: the motor's electrical demand of a mission, for the optimal EMS and the energy
+        sizing, which choose the generator and keep the SOC window themselves: the supply is whatever any
+        schedule could give (the battery's discharge limit plus the generator's rating, regeneration up to
+        the battery's charge limit) and no battery or generator is stepped (the SOC stays where it starts,
+        no fuel is burnt)."""
         if ems not in RULES:
             raise InputError(f"--ems {ems}: allowed {', '.join(EMS)}")
         self.veh, self.options, self.ems = vehicle, options, ems
         self.schedule = None if schedule is None else np.asarray(schedule, float)
-        self.soc_window = soc_window
+        self.soc_window = soc_window and not demand_only
+        self.demand_only = demand_only
         self.step = 0
         self.optimal: Any = None  # the optimal EMS's solution when this is its replay (hepsopt.ems.OptimalEMS)
         self.soc = float(vehicle.soc_initial)
@@ -186,27 +195,61 @@ class Powertrain:
             return generator.best_power_W(self.veh)
         return generator.LOAD_RANGE[0] * self.veh.generator_power_kw * 1e3
 
-    def charge_limit_W(self) -> float:  # noqa: N802
-        """The terminal power the battery may take (W): its charge limit, none at the top of its window."""
-        full = self.soc_window and self.soc >= self.veh.soc_max
-        return 0.0 if full else self.veh.battery_charge_power_kw * 1e3
+    def charge_limit_W(self, dt: float | None = None) -> float:  # noqa: N802
+        """The terminal power the battery may take (W) in a step of ``dt`` s: its charge limit, and with the
+        SOC window no more than brings its SOC to ``soc_max`` in the step (none at the top)."""
+        limit = self.veh.battery_charge_power_kw * 1e3
+        if not self.soc_window:
+            return limit
+        if self.soc >= self.veh.soc_max:
+            return 0.0
+        return min(limit, -self._power_for_current(-(self.veh.soc_max - self.soc), dt))
 
-    def discharge_limit_W(self) -> float:  # noqa: N802
-        """The terminal power the battery may give (W): its discharge limit, none at the bottom of its window."""
-        empty = self.soc_window and self.soc <= self.veh.soc_min
-        return 0.0 if empty else self.veh.battery_discharge_power_kw * 1e3
+    def discharge_limit_W(self, dt: float | None = None) -> float:  # noqa: N802
+        """The terminal power the battery may give (W) in a step of ``dt`` s: its discharge limit, and with
+        the SOC window no more than brings its SOC to ``soc_min`` in the step (none at the bottom)."""
+        limit = self.veh.battery_discharge_power_kw * 1e3
+        if not self.soc_window:
+            return limit
+        if self.soc <= self.veh.soc_min:
+            return 0.0
+        return min(limit, self._power_for_current(self.soc - self.veh.soc_min, dt))
+
+    def _power_for_current(self, soc_change: float, dt: float | None) -> float:
+        """The terminal power (W) whose current moves the SOC by ``soc_change`` (> 0 discharging) in a step
+        of ``dt`` s (:func:`hepsopt.physics.battery.step`'s first-order step: ``I = dSOC Q / dt``, the
+        terminal power ``V_oc I - R I^2``, at most the pack's largest ``V_oc^2 / (4 R)``); inf without a
+        step length."""
+        if dt is None or dt <= 0.0:
+            return math.inf
+        ocv = float(battery.open_circuit_voltage(self.soc, self.veh))
+        r = float(self.veh.battery_resistance_ohm)
+        i = soc_change * float(battery.charge_capacity_C(self.veh)) / dt
+        i = min(i, 0.5 * ocv / r)  # the largest power: beyond it a larger current gives less
+        return ocv * i - r * i * i
 
     # --- one step -----------------------------------------------------------------------------------
     def _battery(self, battery_power_W: float, dt: float) -> None:  # noqa: N803
         self.soc, chem, loss = battery.step(battery_power_W, self.soc, dt, self.veh)
+        if self.soc_window:  # a step at the energy limit lands on the bound up to rounding (1e-12): on it
+            lo, hi = self.veh.soc_min, self.veh.soc_max
+            if lo - 1e-9 < self.soc < lo:
+                self.soc = lo
+            elif hi < self.soc < hi + 1e-9:
+                self.soc = hi
         self.ledger.battery_chemical_J += chem
         self.ledger.battery_loss_J += loss
 
     def _electrical(self, motor_electric_W: float, dt: float) -> None:  # noqa: N803
         """Share a motor's electrical power between the generator and the battery for one step."""
         veh = self.veh
+        if self.demand_only:
+            self.step += 1
+            self.ledger.record(t=self.t, soc=self.soc, P_generator=0.0, P_battery=motor_electric_W,
+                               P_motor=motor_electric_W, engine_on=0.0)
+            return
         p_gen = self.generator_power(motor_electric_W)
-        charge_max = self.charge_limit_W()
+        charge_max = self.charge_limit_W(dt)
         on_share = float(self.engine_on)
         if self.ems == "schedule":  # time-shared at the best point below it: fuel on the BSFC's convex hull
             fuel = generator.shared_fuel_rate_kg_s(p_gen, veh) * dt
@@ -217,6 +260,9 @@ class Powertrain:
                 # the battery cannot take it all: the generator gives less, but never below its least load
                 # (the braking has left room for that, see land_step)
                 p_gen = max(motor_electric_W + charge_max, generator.LOAD_RANGE[0] * veh.generator_power_kw * 1e3)
+                if self.soc_window and motor_electric_W - p_gen < -charge_max:
+                    # at the top of the window even its least load is too much: the BMS turns it down
+                    p_gen = max(motor_electric_W + charge_max, 0.0)
             fuel = generator.fuel_rate_kg_s(p_gen, veh) * dt
             if self.engine_on:
                 self.ledger.engine_on_s += dt
@@ -246,7 +292,7 @@ class Powertrain:
             if opts.traction_limit == "on":
                 force = min(force, float(phases.land_envelope(v_avg, veh, grade_rad, opts)))
             omega = float(powertrain.wheel_motor_speed(v_avg, veh.wheel_gear_ratio, veh.wheel_radius_m))
-            shaft = motor.shaft_power_W(self._supply_W(), omega, veh, opts.motor_losses)
+            shaft = motor.shaft_power_W(self._supply_W(dt), omega, veh, opts.motor_losses)
             return min(force, max(shaft, 0.0) * eta_d / v_avg)
 
         v1 = v_target
@@ -271,7 +317,7 @@ class Powertrain:
             p_el = float(motor.electrical_power_W(p_shaft, omega, veh, opts.motor_losses))
         else:  # braking: regenerate what the motor envelope and the battery's charge limit take, brake the rest
             regen_wheel = max(p_wheel, -float(envelope_wheel_force(max(v_avg, 1e-3), veh, veh.peak_power_W)) * v_avg)
-            room = max(self.charge_limit_W() - self.running_output_W(), 0.0)  # the generator's output goes in too
+            room = max(self.charge_limit_W(dt) - self.running_output_W(), 0.0)  # the generator's output goes in too
             regen_wheel = max(regen_wheel, motor.shaft_power_W(-room, omega, veh, opts.motor_losses) / eta_d)
             p_shaft = regen_wheel * eta_d
             p_el = float(motor.electrical_power_W(p_shaft, omega, veh, opts.motor_losses))
@@ -307,23 +353,26 @@ class Powertrain:
         p_el = float(motor.electrical_power_W(p_shaft, 2.0 * math.pi * gw * n, veh, opts.motor_losses))
         return r_t, p_shaft, p_shaft * veh.driveline_efficiency, p_el
 
-    def _supply_W(self) -> float:  # noqa: N802
-        """What the battery and the generator can give this step (W), the generator as the EMS will run it."""
+    def _supply_W(self, dt: float | None = None) -> float:  # noqa: N802
+        """What the battery and the generator can give in a step of ``dt`` s (W), the generator as the EMS
+        will run it (for ``demand_only``: at its rating)."""
         veh = self.veh
-        if self.ems == "schedule":
+        if self.demand_only:
+            gen = veh.generator_power_kw * 1e3
+        elif self.ems == "schedule":
             gen = 0.0 if self.schedule is None else float(self.schedule[self.step])
         elif self.engine_on or self.soc <= veh.thermostat_soc_low:
             gen = generator.best_power_W(veh) if self.ems == "thermostat" else veh.generator_power_kw * 1e3
         else:
             gen = 0.0
-        return self.discharge_limit_W() + gen
+        return self.discharge_limit_W(dt) + gen
 
     def water_step(self, speed: float, dt: float) -> float:
         """Cruise one step in calm water at a constant speed (m/s), or slower where the battery and the
         generator cannot give its power (an empty battery, the engine off): the trace miss records it.
         Returns the speed sailed (m/s)."""
         r_t, p_shaft, p_prop, p_el = self._water_power(speed)
-        supply = self._supply_W()
+        supply = self._supply_W(dt)
         sailed = speed
         if p_el > supply * (1 + 1e-12):  # as fast as the supply allows (at rest if not even that)
             low = 0.05 * speed
@@ -374,8 +423,8 @@ class Powertrain:
         veh = self.veh.replace(**problem.vehicle_overrides) if problem.vehicle_overrides else self.veh
         solver = EgressSolver(problem, self.options)
         if law == "optimal":
-            res = solver.solve(veh)
-            if res.solution is None or res.status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+            res = solver.solve(veh, problem)  # an infeasible or failed climb raises (exit 3, 4)
+            if res.solution is None or res.status != "optimal":
                 raise InputError(f"egress segment {problem.name}: the optimal climb failed ({res.status})")
             outs = res.outputs
             t = np.concatenate([o["t"] for o in outs])
@@ -399,6 +448,11 @@ class Powertrain:
         for i in range(t.size - 1):
             dt = float(t[i + 1] - t[i])
             p_el = float(e[i + 1] - e[i]) / dt
+            if self.soc_window and p_el > self._supply_W(dt) * (1 + 1e-9) + 1e-6:
+                raise InfeasibleError(
+                    f"egress segment {problem.name}: at t = {t[i] - t[0]:.2f} s of the climb the motor needs "
+                    f"{p_el / 1e3:.2f} kW but the battery (SOC {self.soc:.3f}, discharge limit "
+                    f"{veh.battery_discharge_power_kw:g} kW) and the generator give {self._supply_W(dt) / 1e3:.2f} kW")
             self.ledger.egress_shaft_J += p_el * eta * dt
             self.ledger.motor_loss_J += p_el * (1.0 - eta) * dt
             self._electrical(p_el, dt)

@@ -9,7 +9,10 @@ never recorded as a failed solve.
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
+import tempfile
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -49,6 +52,40 @@ def guard() -> Iterator[None]:
         _pending.remove(hit)
     if hit:
         raise KeyboardInterrupt
+
+
+@contextmanager
+def quiet_solver_warning() -> Iterator[None]:
+    """Drop CasADi's warning that IPOPT was interrupted (``CasADi - ... WARNING("KeyboardInterruptException")``,
+    written by its C++ code to file descriptor 2) from what the block writes to stderr: the interrupt is
+    reported once, by the command line (``hepsopt: interrupted``). Everything else the block writes to
+    stderr is written after it, in order. A no-op outside the main thread (file descriptor 2 is the
+    process's) and where stderr has no descriptor."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError, AttributeError):
+        yield
+        return
+    capture = tempfile.TemporaryFile()
+    os.dup2(capture.fileno(), 2)
+    try:
+        yield
+    finally:
+        try:
+            sys.stderr.flush()
+        except (OSError, ValueError):
+            pass
+        os.dup2(saved, 2)
+        os.close(saved)
+        capture.seek(0)
+        kept = [line for line in capture.read().splitlines(keepends=True) if b"KeyboardInterruptException" not in line]
+        capture.close()
+        if kept:
+            os.write(2, b"".join(kept))
 
 
 #: the SIGINTs each open :func:`guard` has received (innermost last)

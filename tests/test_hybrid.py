@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -199,18 +200,24 @@ def test_optimal_ems_uses_no_more_fuel_than_a_rule_to_the_same_final_soc(rule):
     assert m["distance_km"] == pytest.approx(ref["distance_km"], rel=1e-12)  # the same motion
 
 
-def test_optimal_ems_against_dynamic_programming():
-    """A second method on the same discrete problem: backward DP on an SOC grid. Its policy, a restriction of the
-    NLP's controls, needs at least the NLP's fuel (within 1e-6 kg) and comes within 1.5 % of it on the finer
-    grid, closer than on the coarser one (the DP converges to the NLP's optimum from above)."""
-    from hepsopt.ems import dynamic_programming, solve_optimal_ems
+@pytest.mark.slow
+def test_optimal_ems_against_dynamic_programming_on_the_whole_lake_tour():
+    """A second method on the same discrete problem, the whole lake tour (four laps, 10,880 steps): backward
+    DP on an SOC grid. Its policy, a restriction of the NLP's controls, needs at least the NLP's fuel and
+    comes within 1 % of it at 401 x 41 (measured 0.07 %; 0.05 % at 801 x 41), from 7 % at 201 x 41: it
+    converges to the NLP from above. (With infeasible grid points at infinite cost it gave 115.8 kg on
+    both grids: the infinity spread through the interpolation.)"""
+    from hepsopt.ems import dynamic_programming, mission_demand, solve_optimal_ems
 
-    veh, dt, p_motor = _short_demand(0.5)
-    nlp = solve_optimal_ems(dt, p_motor, veh, soc_final=0.45)
-    coarse, _ = dynamic_programming(dt, p_motor, veh, 0.45, n_soc=201, n_power=41)
-    fine, sched = dynamic_programming(dt, p_motor, veh, 0.45, n_soc=401, n_power=81)
+    veh = load_vehicle()
+    dt, p_motor = mission_demand(load_mission("lake_tour"), veh, CONSISTENT)
+    assert dt.size == 10880
+    nlp = solve_optimal_ems(dt, p_motor, veh)
+    coarse, _ = dynamic_programming(dt, p_motor, veh, None, n_soc=201, n_power=41)
+    fine, sched = dynamic_programming(dt, p_motor, veh, None, n_soc=401, n_power=41)
     assert nlp.fuel_kg - 1e-6 <= fine < coarse
-    assert fine == pytest.approx(nlp.fuel_kg, rel=0.015)
+    assert fine == pytest.approx(nlp.fuel_kg, rel=0.01)
+    assert abs(coarse - nlp.fuel_kg) > 5 * abs(fine - nlp.fuel_kg)
     assert np.all(sched >= -1e-9) and np.all(sched <= veh.generator_power_kw * 1e3 + 1e-6)
 
 
@@ -261,7 +268,7 @@ def test_egress_segment_draws_the_envelope_runs_energy(tmp_path):
 def test_a_crossing_slows_to_what_an_empty_battery_and_the_generator_give():
     """A 2 kW generator (its best point 1.6 kW, below the 6 km/h crossing's demand) and a nearly empty pack:
     once the SOC is at the bottom of its window the boat sails at the speed whose electrical power is the
-    generator's 1.6 kW (solved here independently by bisection), the SOC stays in its window, the whole
+    generator's 1.6 kW (solved here independently by bisection), the SOC stays in its window exactly, the whole
     distance is sailed and the trace miss records the time and distance lost."""
     from scipy.optimize import bisect
 
@@ -272,8 +279,133 @@ def test_a_crossing_slows_to_what_an_empty_battery_and_the_generator_give():
     slow = s["v"] < s["v_target"] - 1e-9
     dt = np.diff(np.append(s["t"], pt.t))
     assert slow.sum() > 100 and pt.ledger.time_short_s == pytest.approx(float(dt[slow].sum()), rel=1e-12)
-    assert s["P_motor"][slow] == pytest.approx(1600.0, rel=1e-8)
+    # the first slow step still has the last of the battery above soc_min; from then on the generator alone
+    assert 1600.0 < s["P_motor"][slow][0] < 1600.0 + veh.battery_discharge_power_kw * 1e3
+    assert s["P_motor"][slow][1:] == pytest.approx(1600.0, rel=1e-8)
     v_hand = bisect(lambda x: pt._water_power(x)[3] - 1600.0, 0.1, 6.0 / 3.6, xtol=1e-12)
     assert np.median(s["v"][slow]) == pytest.approx(v_hand, rel=1e-6)
-    assert s["soc"].min() >= veh.soc_min - 1e-4
+    assert s["soc"].min() >= veh.soc_min - 1e-12  # the BMS's limit: never below, not even by a step
     assert pt.ledger.distance_m == pytest.approx(3000.0, rel=1e-9) and pt.ledger.distance_short_m > 0.0
+
+
+def _cycle_mission(tmp_path, rows: list[tuple[float, float]], name: str) -> str:
+    csv = tmp_path / f"{name}.csv"
+    csv.write_text("t_s,v_m_s\n" + "".join(f"{t:g},{v:g}\n" for t, v in rows))
+    path = tmp_path / f"{name}.toml"
+    path.write_text(f'kind = "mission"\n[[segments]]\nkind = "cycle"\ncycle = "{csv.name}"\n')
+    return str(path)
+
+
+@pytest.mark.parametrize("rows, ems", [
+    ([(0.0, 15.0), (18000.0, 15.0)], "thermostat"),   # 5 h at 54 km/h: far more than the pack and generator
+    ([(0.0, 0.0), (1e7, 5.0)], "thermostat"),          # one step of 1e7 s (SOC -215 before)
+    ([(float(t), 15.0) for t in range(0, 18001, 1)], "follower"),
+])
+def test_the_soc_never_leaves_its_window(tmp_path, rows, ems):
+    """However long a step and however hard the trace, the battery gives no more than takes its SOC to soc_min
+    in the step (a BMS's limit): the vehicle slows (trace miss) and the energy balance still closes."""
+    mission = load_mission(_cycle_mission(tmp_path, rows, "hard"))
+    veh = load_vehicle(overrides={"generator_power_kw": 2.0})
+    pt = run_mission(mission, veh, CONSISTENT, ems)
+    m = mission_summary(pt)
+    assert veh.soc_min - 1e-12 <= m["soc_min"] and m["soc_max"] <= veh.soc_max + 1e-12
+    assert m["trace_miss"]["time_s"] > 0.0 and m["energy_balance_rel_error"] < 1e-9
+
+
+def test_the_battery_limit_lands_the_soc_on_soc_min_in_one_step():
+    """The energy-limited discharge power, from the pack's own step (hand check): V_oc I - R I^2 with
+    I = (SOC - soc_min) Q / dt, and a step at that power ends exactly at soc_min."""
+    from hepsopt.physics import battery
+
+    veh = load_vehicle(overrides={"soc_initial": 0.16})
+    pt = Powertrain(veh, CONSISTENT, "thermostat")
+    dt = 60.0
+    q = float(battery.charge_capacity_C(veh))
+    i = (0.16 - veh.soc_min) * q / dt
+    ocv = float(battery.open_circuit_voltage(0.16, veh))
+    hand = ocv * i - veh.battery_resistance_ohm * i * i
+    assert pt.discharge_limit_W(dt) == pytest.approx(hand, rel=1e-12)
+    assert hand < veh.battery_discharge_power_kw * 1e3
+    assert battery.step(hand, 0.16, dt, veh)[0] == pytest.approx(veh.soc_min, abs=1e-12)
+    assert pt.discharge_limit_W(0.001) == veh.battery_discharge_power_kw * 1e3  # a short step: the C-rate binds
+
+
+def test_the_optimal_ems_on_a_small_pack_and_when_nothing_can_do_it(tmp_path):
+    """A 3 kWh pack: the demand no longer depends on an SOC path (it drifted to -0.947 and crashed with a
+    traceback), so the optimal EMS solves, within the window; a final SOC the generator cannot reach is exit 3
+    with one line naming the limit."""
+    env = {**os.environ, "HEPSOPT_KERNEL_CACHE": "off"}
+    ok = subprocess.run([sys.executable, "-m", "hepsopt", "mission", "lake_tour", "--ems", "optimal", "--set",
+                         "battery_capacity_kwh=3", "--out", str(tmp_path / "small")], capture_output=True, text=True,
+                        env=env, timeout=600)
+    assert ok.returncode == 0, ok.stderr
+    data = json.loads((tmp_path / "small" / "mission.json").read_text())
+    assert data["vehicle"]["battery"]["battery_capacity_kwh"] == 3.0
+    assert 0.15 - 1e-9 <= data["soc_min"] and data["soc_max"] <= 0.95 + 1e-9
+    assert data["optimal"]["replay_soc_error"] < 1e-8
+    bad = subprocess.run([sys.executable, "-m", "hepsopt", "mission", "lake_tour", "--ems", "optimal", "--set",
+                          "generator_power_kw=1", "--final-soc", "0.9", "--out", str(tmp_path / "bad")],
+                         capture_output=True, text=True, env=env, timeout=600)
+    assert bad.returncode == 3, bad.stderr
+    assert bad.stderr.strip().splitlines() == [
+        "hepsopt: error: infeasible: final SOC 0.9: the generator at its 1 kW rating whenever the battery can "
+        "take it reaches only SOC 0.3307 by the end"]
+
+
+def test_an_optimal_egress_segment_draws_the_optimal_climbs_energy(tmp_path):
+    """``law = "optimal"``: the segment's electricity is the time-optimal solve's (it was refused: the solve's
+    status 'optimal' was compared with IPOPT's names)."""
+    from hepsopt.egress import EgressSolver
+    from hepsopt.problems import load_problem
+
+    path = tmp_path / "shore.toml"
+    path.write_text('kind = "mission"\n[[segments]]\nkind = "egress"\nproblem = "min_time_egress"\n'
+                    'law = "optimal"\n')
+    veh = load_vehicle()
+    pt = run_mission(load_mission(str(path)), veh, CONSISTENT, "thermostat")
+    problem = load_problem("min_time_egress")
+    res = EgressSolver(problem, CONSISTENT).solve(problem.vehicle(), problem, verify=False)
+    motor = np.asarray(pt.ledger.series["P_motor"])
+    dt = np.diff(np.append(pt.ledger.series["t"], pt.t))
+    assert float(np.sum(motor * dt)) == pytest.approx(res.energy_J, rel=1e-9)
+    assert pt.t == pytest.approx(res.final_time_s, rel=1e-12)
+    assert mission_summary(pt)["energy_balance_rel_error"] < 1e-9
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_an_optimal_mission_exits_130_with_one_line(tmp_path):
+    """SIGINT while IPOPT solves the optimal EMS: exit 130, 'hepsopt: interrupted' and nothing else (it was
+    exit 2 with IPOPT's NonIpopt_Exception_Thrown as an infeasible schedule)."""
+    import signal
+    import time
+
+    env = {**os.environ, "HEPSOPT_KERNEL_CACHE": "off"}
+    proc = subprocess.Popen([sys.executable, "-m", "hepsopt", "mission", "lake_tour", "--ems", "optimal", "--out",
+                             str(tmp_path / "m")], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    time.sleep(7.0)  # the demand pass (about 3 s) and the NLP's build are done: IPOPT iterates (about 7 s)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip("the mission finished before the signal")
+    assert proc.returncode == 130, err
+    assert err.strip().splitlines() == ["hepsopt: interrupted"]
+
+
+@pytest.mark.slow
+def test_the_optimal_ems_on_the_range_sizings_own_design():
+    """The battery and generator `size size_range` finds (5.469 kWh, 1.933 kW: a 10.9 kW pack) on the lake
+    tour: charge-sustaining is beyond its generator (exit 3, the final SOC named with the SOC it can reach);
+    to the SOC it can reach, the optimal EMS solves within the window. (It crashed with a traceback.)"""
+    from hepsopt.ems import optimal_mission
+    from hepsopt.energy_sizing import design_vehicle, load_range_sizing
+    from hepsopt.errors import InfeasibleError
+
+    veh = design_vehicle(load_range_sizing("size_range"), load_vehicle(), 5.469177767650343, 1.9326167959750333)
+    mission = load_mission("lake_tour")
+    with pytest.raises(InfeasibleError, match=r"^infeasible: final SOC 0.8: the generator at its 1.93262 kW rating "
+                                              r"whenever the battery can take it reaches only SOC 0.46"):
+        optimal_mission(mission, veh, CONSISTENT)
+    pt, sol = optimal_mission(mission, veh, CONSISTENT, soc_final=0.4)
+    m = mission_summary(pt)
+    assert veh.soc_min - 1e-9 <= m["soc_min"] and m["soc_max"] <= veh.soc_max + 1e-9
+    assert m["soc_final"] == pytest.approx(0.4, abs=1e-8) and sol.replay_soc_error < 1e-8

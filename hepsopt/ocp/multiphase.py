@@ -238,7 +238,8 @@ def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options
     or the time limit stopped is not solved again (:data:`INTERRUPTED_STATUSES`)."""
     t0 = time.perf_counter()
     solver = solver_for(mode)
-    res = solver(**args)
+    with interrupt.quiet_solver_warning():
+        res = solver(**args)
     interrupt.check()
     stats = dict(solver.stats())
     attempts = [attempt_record(ipopt_options, mode, stats, "first")]
@@ -247,7 +248,8 @@ def run_ipopt(solver_for: Callable[[str], ca.Function], mode: str, ipopt_options
         iterations = int(stats.get("iter_count", 0))
         failed = str(stats.get("return_status", "unknown"))
         solver = solver_for(mode + MUMPS_FALLBACK)
-        res = solver(**args)
+        with interrupt.quiet_solver_warning():
+            res = solver(**args)
         interrupt.check()
         stats = dict(solver.stats())
         attempts.append(attempt_record(ipopt_options, mode + MUMPS_FALLBACK, stats,
