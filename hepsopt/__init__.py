@@ -30,3 +30,8 @@ def __getattr__(name: str):  # noqa: ANN202
 
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'hepsopt' has no attribute '{name}'")
+
+
+def __dir__() -> list[str]:
+    """The module's names and the public ones imported on first use (``dir(hepsopt)`` lists ``__all__``)."""
+    return sorted({*globals(), *__all__})

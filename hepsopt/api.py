@@ -52,8 +52,12 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     (then the boundary is what was stored before it and no report is written).
     """
     from .doe import SweepConfig, SweepSpec, compute_boundary, parse_vary, run_sweep
+    from .doe.executors import check_executor_flags
+    from .doe.store import folder_lock
     from .doe_report import write_reports
+    from .outdir import prepare_output_dir
 
+    check_executor_flags(workers, scheduler, dask_local)
     path = str(find_problem(problem))
     fixed = tuple(sorted((values or {}).items()))
     factors = [parse_vary(v, design) for v in vary]
@@ -62,12 +66,15 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     # run_sweep validates the whole design (the fixed values with every corner) before it writes anything
     folder = Path(out) if out else Path("results") / "doe" / spec.config.base_problem.name
     n_workers = workers if workers is not None else (os.cpu_count() or 1)
-    report = run_sweep(spec, folder, workers=n_workers, scheduler=scheduler, dask_local=dask_local,
-                       progress=progress, retry_failed=retry_failed)
-    rows: list[dict] = []
-    if boundary and not report.interrupted:
-        rows, report.interrupted = compute_boundary(spec, folder, workers=n_workers, scheduler=scheduler,
-                                                    dask_local=dask_local, progress=progress)
-    if reports and not report.interrupted:
-        write_reports(folder)
+    spec.validate()  # before the folder is made or locked
+    with folder_lock(prepare_output_dir(folder)):  # one sweep at a time in a folder: a second says who holds it
+        report = run_sweep(spec, folder, workers=n_workers, scheduler=scheduler, dask_local=dask_local,
+                           progress=progress, retry_failed=retry_failed)
+        rows: list[dict] = []
+        if boundary and not report.interrupted:
+            rows, report.interrupted = compute_boundary(spec, folder, workers=n_workers, scheduler=scheduler,
+                                                        dask_local=dask_local, progress=progress,
+                                                        retry_failed=retry_failed)
+        if reports and not report.interrupted:
+            write_reports(folder)
     return folder, report, rows

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.optimize import least_squares, minimize
 
 from . import paper
+from .outdir import write_text
 from .physics.options import CONSISTENT, PAPER, ModelOptions
 from .vehicle import Vehicle, vehicle_to_toml
 
@@ -203,4 +204,4 @@ def write_vehicle(vehicle: Vehicle, fits: list[GroupFit], path: Path) -> None:
         for q, why in group.excluded:
             header.append(f"  not fitted: {q}: {why}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(vehicle_to_toml(vehicle, "\n".join(header)))
+    write_text(path, vehicle_to_toml(vehicle, "\n".join(header)))

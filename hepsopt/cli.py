@@ -141,17 +141,20 @@ def cmd_doe(args: argparse.Namespace) -> int:
     print(f"doe: {report.total} points ({report.skipped} already done, {report.done} run: {counts}) in "
           f"{report.elapsed_s:.1f} s, {rate:.2f} points/s")
     if report.interrupted:
-        print(f"doe: interrupted; {report.skipped + report.done} points and {len(boundary)} boundary bisections "
+        from . import interrupt
+
+        how = "terminated (SIGTERM)" if interrupt.terminated() else "interrupted"
+        print(f"doe: {how}; {report.skipped + report.done} points and {len(boundary)} boundary bisections "
               f"are in {out}/doe.sqlite: run the same command again to resume", file=sys.stderr)
-        return 130
+        return 143 if interrupt.terminated() else 130
     for b in boundary:
         group = f", {b['group_value']:g}" if b["group_value"] is not None else ""
         mu = f"{b['friction_min']:.3f}" if b["friction_min"] is not None else "none"
         print(f"least friction at {b['slipway_angle_deg']:g} deg{group}: {mu} ({b['status']})")
     with Store(out / "doe.sqlite", readonly=True) as store:
         warn(e for r in store.rows() for e in r["validity"])
-    print(f"wrote {out}/doe.sqlite, results.csv, " + ", ".join(p.name for p in sorted(out.glob("map_*.png")))
-          + ", summary.md")
+    figures = [p.name for p in sorted([*out.glob("map_*.png"), *out.glob("line_*.png")])]
+    print(f"wrote {out}/" + ", ".join(["doe.sqlite", "results.csv", *figures, "summary.md"]))
     return 0
 
 
@@ -322,22 +325,22 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hepsopt", description=__doc__,
+    parser = argparse.ArgumentParser(prog="hepsopt", description=(__doc__ or "").replace("``", "'"),
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"hepsopt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    def common(p: argparse.ArgumentParser) -> None:
+    def common(p: argparse.ArgumentParser, out_help: str) -> None:
         p.add_argument("--vehicle", help="vehicle TOML (default: the packaged, calibrated paper vehicle)")
         p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                        help="override a vehicle parameter by its TOML name (repeatable)")
-        p.add_argument("--out", help="output folder (default results/<command>/<name>/)")
+        p.add_argument("--out", help=out_help)
 
     p = sub.add_parser("replay", help="re-run the paper's scenarios and compare with its numbers")
     p.add_argument("scenario", choices=["land", "water", "gradeability", "transition", "all"])
     p.add_argument("--model", default="paper", choices=["paper", "consistent", "printed"],
                    help="paper as implemented (default), every erratum fixed, or as printed")
-    common(p)
+    common(p, "output folder (default results/replay/SCENARIO_MODEL/, e.g. results/replay/all_paper/)")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("solve", help="solve an optimal egress problem (problems/NAME.toml or a path)")
@@ -402,7 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--final-soc", type=float, default=None,
                    help="with --ems optimal: the SOC to end at (default: the initial, charge-sustaining)")
     p.add_argument("--model", default=None, choices=["consistent", "paper", "printed"])
-    common(p)
+    common(p, "output folder (default results/mission/MISSION_EMS/, e.g. results/mission/lake_tour_thermostat/)")
     p.set_defaults(func=cmd_mission)
 
     p = sub.add_parser("doe-report", help="redraw a sweep's CSV, maps and summary from its database")
@@ -413,7 +416,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("calibrate", help="fit the parameters the paper does not print")
     p.add_argument("--group", action="append", help="fit only this group (transition, land, water)")
     p.add_argument("--verbose", action="store_true")
-    common(p)
+    common(p, "the calibrated vehicle TOML to write, a file (default results/calibrate/paper_vehicle.toml)")
     p.set_defaults(func=cmd_calibrate)
 
     p = sub.add_parser("list", help="vehicle parameters and model options")
@@ -425,6 +428,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; known failures print one line to stderr and return their exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    from . import interrupt
+
+    interrupt.handle_sigterm()  # SIGTERM stops like Ctrl-C: what is finished is kept (exit 143)
     try:
         from .ocp import linear_solver
 
@@ -437,6 +443,9 @@ def main(argv: list[str] | None = None) -> int:
     except HepsoptError as exc:
         print(f"hepsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except interrupt.Terminated:
+        print("hepsopt: terminated (SIGTERM): what was finished is kept", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print("hepsopt: interrupted", file=sys.stderr)
         return 130

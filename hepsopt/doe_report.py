@@ -14,7 +14,7 @@ import numpy as np
 
 from .doe import METRICS, SUCCESS, Store, group_bins
 from .errors import InputError
-from .outdir import prepare_output_dir
+from .outdir import atomic_path, open_text, prepare_output_dir, write_text
 
 #: the maps drawn over angle x friction: metric, colour-bar label, factor to the plotted unit
 MAPS = (("final_time_s", "minimum egress time (s)", 1.0), ("energy_J", "battery energy (kJ)", 1e-3))
@@ -38,7 +38,7 @@ def write_csv(meta: dict[str, Any], rows: list[dict[str, Any]], out: Path) -> Pa
     path = out / "results.csv"
     factors = meta.get("factors", [])
     cols = [*factors, "status", *METRICS, "worker", "message"]
-    with path.open("w", newline="") as fh:
+    with open_text(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow([*cols, "validity", "linear_solver", "retries"])
         for r in rows:
@@ -99,6 +99,44 @@ def _panels(meta: dict[str, Any], rows: list[dict[str, Any]], group: str | None
     return panels
 
 
+#: the metrics a sweep's figures show: (column, label, scale, unit)
+_LINE_METRICS = (("final_time_s", "egress time", 1.0, "s"), ("energy_J", "battery energy", 1e-3, "kJ"))
+
+
+def plot_lines(factor: str, rows: list[dict[str, Any]], out: Path) -> list[Path]:
+    """A one-factor sweep: each metric against the factor (``line_METRIC.png``), the points without a
+    solution marked x on the axis (infeasible, failed or timed out)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    ordered = sorted(rows, key=lambda r: float(r[factor]))
+    for metric, label, scale, unit in _LINE_METRICS:
+        ok = [r for r in ordered if r["status"] in SUCCESS and r.get(metric) is not None]
+        bad = [r for r in ordered if r["status"] not in SUCCESS]
+        if not ok and not bad:
+            continue
+        fig, ax = plt.subplots(figsize=(6.0, 3.6))
+        if ok:
+            ax.plot([float(r[factor]) for r in ok], [r[metric] * scale for r in ok], "o-", ms=4, label="solved")
+        if bad:
+            y0 = min((r[metric] * scale for r in ok), default=0.0)
+            ax.plot([float(r[factor]) for r in bad], [y0] * len(bad), "x", color="0.4", ms=7,
+                    label="no solution (" + ", ".join(sorted({r["status"] for r in bad})) + ")")
+        ax.set(xlabel=factor, ylabel=f"{label} ({unit})", title=f"{label} over {factor}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = out / f"line_{metric}.png"
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
 def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[dict[str, Any]],
               out: Path) -> list[Path]:
     """Maps of the egress time and energy over angle x friction, with the feasibility boundary; one
@@ -109,6 +147,8 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
     there is no solution): a sample says nothing about the cells around it.
     """
     factors = meta.get("factors", [])
+    if len(factors) == 1 and rows:
+        return plot_lines(factors[0], rows, out)
     if "slipway_angle_deg" not in factors or "friction" not in factors or not rows:
         return []
     import matplotlib
@@ -183,7 +223,8 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
                else "each dot a sample, x: no solution")
         fig.suptitle(f"{title}: {label}" + ("; " if n > 1 else "\n") + key, fontsize=9)
         path = out / f"map_{metric}.png"
-        fig.savefig(path, dpi=110)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
         plt.close(fig)
         paths.append(path)
     return paths
@@ -266,7 +307,14 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
                 continue
             lo = min(vals, key=lambda r: r[metric])
             hi = max(vals, key=lambda r: r[metric])
-            lines.append(f"| least {label} | {lo[metric] * scale:.4g} {unit} | {where(lo)} |")
+            least = lo[metric] * scale
+            if metric == "min_normal_load_N" and -1.0 < least < 0.0:
+                # the NLP holds the load >= 0 to its tolerance, and between its points by the refinement's
+                # (1e-3 of the row's 1 kN scale): less than a newton below 0 is an axle lifting off, not a pull
+                text = f"0 N (an axle lifts off: {least:.2g} N, within the solver's tolerance)"
+            else:
+                text = f"{least:.4g} {unit}"
+            lines.append(f"| least {label} | {text} | {where(lo)} |")
             lines.append(f"| greatest {label} | {hi[metric] * scale:.4g} {unit} | {where(hi)} |")
         ver = [r["verification_error"] for r in ok if r.get("verification_error") is not None]
         if ver:
@@ -282,7 +330,7 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
         lines += [f"- {', '.join(f'{n} = {_fmt(float(r[n]))}' for n in factors)}: {r['status']}: {r['message']}"
                   for r in bad[:50]]
     path = out / "summary.md"
-    path.write_text("\n".join(lines) + "\n")
+    write_text(path, "\n".join(lines) + "\n")
     return path
 
 

@@ -403,6 +403,11 @@ class EgressSolver:
             if not res.success:
                 raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
         sol = res.solution
+        limit = float(problem.si()["max_time_s"])
+        if problem.objective == "time" and sol.final_time > limit * (1 + 1e-9):
+            # the least time exceeds the bound, so no climb meets it (the energy objective has it as a row)
+            raise InfeasibleError(f"infeasible: the fastest climb takes {sol.final_time:.4g} s, more than "
+                                  f"max_time_s = {limit:g} s")
         outputs = [self.phase_outputs(k, sol, p) for k in range(len(self.phases))]
         if "theta" not in self.states:  # reported: the winding temperature along the solution
             add_winding(outputs, vehicle)

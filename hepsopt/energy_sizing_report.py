@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from .energy_sizing import RangeSpec
+from .outdir import write_text
 from .solution_report import _num
 
 
@@ -18,7 +19,7 @@ def write_energy_sizing(out_data: dict[str, Any], spec: RangeSpec, out: Path) ->
     data = {k: v for k, v in out_data.items() if not k.startswith("_")} | {"source": spec.source,
                                                                           "hepsopt": __version__}
     path = out / "energy_sizing.json"
-    path.write_text(json.dumps(data, indent=1, default=_num))
+    write_text(path, json.dumps(data, indent=1, default=_num))
     return path
 
 

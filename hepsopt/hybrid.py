@@ -58,11 +58,19 @@ def load_cycle(name_or_path: str) -> tuple[np.ndarray, np.ndarray]:
         if not path.is_file():
             raise InputError(f"cycle '{name_or_path}': not a shipped cycle ({', '.join(CYCLES)}) nor a CSV file")
     try:
-        with path.open() as fh:
+        with path.open(encoding="utf-8-sig") as fh:
             rows = list(csv.reader(fh))
-        data = np.array([[float(r[0]), float(r[1])] for r in rows[1:] if r], float)
+    except UnicodeDecodeError:
+        raise InputError(f"cycle {path}: not UTF-8 text (a CSV of time (s), speed (m/s))") from None
+    except OSError as exc:
+        raise InputError(f"cycle {path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        data = np.array([[float(r[0]), float(r[1])] for r in rows[1:] if r], float).reshape(-1, 2)
     except (ValueError, IndexError):
         raise InputError(f"cycle {path}: expected a header row and rows of time (s), speed (m/s)") from None
+    if data.shape[0] < 2:
+        raise InputError(f"cycle {path}: {data.shape[0]} row(s) of time (s), speed (m/s) after the header: "
+                         "allowed at least 2")
     t, v = data[:, 0], data[:, 1]
     if t.size < 2 or np.any(np.diff(t) <= 0) or np.any(v < 0) or not np.all(np.isfinite(data)):
         raise InputError(f"cycle {path}: the times must increase and the speeds be finite and >= 0 m/s")
@@ -348,8 +356,9 @@ class Powertrain:
         torque = float(propeller.torque_from_speed(n, speed, veh)) / (veh.driveline_efficiency * gw)
         p_shaft = torque * 2.0 * math.pi * gw * n
         if p_shaft > veh.peak_power_W * (1 + 1e-9) or torque > veh.max_torque_nm * (1 + 1e-9):
-            raise InputError(f"water speed {3.6 * speed:g} km/h needs {p_shaft / 1e3:.2f} kW and {torque:.1f} N*m: "
-                             f"beyond the motor ({veh.peak_power_kw:g} kW, {veh.max_torque_nm:g} N*m)")
+            raise InfeasibleError(f"infeasible: water speed {3.6 * speed:g} km/h needs {p_shaft / 1e3:.2f} kW and "
+                                  f"{torque:.1f} N*m: beyond the motor ({veh.peak_power_kw:g} kW, "
+                                  f"{veh.max_torque_nm:g} N*m)")
         p_el = float(motor.electrical_power_W(p_shaft, 2.0 * math.pi * gw * n, veh, opts.motor_losses))
         return r_t, p_shaft, p_shaft * veh.driveline_efficiency, p_el
 
@@ -528,7 +537,7 @@ def load_mission(name_or_path: str) -> Mission:
             raise InputError(f"{where}: segment {i + 1} ({kind}) needs {', '.join(sorted(need))}"
                              + (f" (optional: {', '.join(sorted(optional))})" if optional else "")
                              + (f"; unknown {', '.join(sorted(extra))}" if extra else ""))
-        for key, lo, hi in (("distance_km", 0.001, 1000.0), ("speed_kmh", 0.1, 30.0), ("duration_s", 0.0, 1e6)):
+        for key, lo, hi in (("distance_km", 0.001, 1000.0), ("speed_kmh", 0.1, 30.0), ("duration_s", 0.001, 1e6)):
             if key in seg and (isinstance(seg[key], bool) or not isinstance(seg[key], int | float)
                                or not lo <= seg[key] <= hi):
                 raise InputError(f"{where}: segment {i + 1}: {key} = {seg[key]!r}: allowed {lo:g} to {hi:g}")

@@ -19,9 +19,37 @@ from contextlib import contextmanager
 from typing import Any
 
 
+class Terminated(KeyboardInterrupt):
+    """A SIGTERM, once :func:`handle_sigterm` is installed: handled wherever Ctrl-C is (the work stops, what
+    is finished is kept, the workers are stopped), and reported with exit code 143."""
+
+
+#: the signals received by hepsopt's handlers in this process (SIGINT by a guard, SIGTERM), in order
+received: list[int] = []
+
+
+def _raise_for(signum: int) -> None:
+    received.append(signum)
+    raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+
+
+def handle_sigterm() -> None:
+    """Make SIGTERM raise :class:`Terminated` in the main thread (the command line installs it; a library
+    caller keeps Python's default)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda signum, frame: _raise_for(signum))
+
+
+def terminated() -> bool:
+    """Whether the last signal hepsopt's handlers received was a SIGTERM."""
+    return bool(received) and received[-1] == signal.SIGTERM
+
+
 @contextmanager
 def guard() -> Iterator[None]:
-    """Re-raise as :class:`KeyboardInterrupt` any SIGINT received inside the block.
+    """Re-raise as :class:`KeyboardInterrupt` any SIGINT received inside the block (and as
+    :class:`Terminated` a SIGTERM, where :func:`handle_sigterm` is installed), whatever a compiled solver
+    made of it.
 
     A no-op outside the main thread (Python delivers signals there only) and where SIGINT is ignored
     (a sweep's worker processes, which the parent stops itself).
@@ -33,25 +61,34 @@ def guard() -> Iterator[None]:
     if previous in (signal.SIG_IGN, None):
         yield
         return
-    hit: list[bool] = []
+    previous_term = signal.getsignal(signal.SIGTERM)
+    watch_term = previous_term not in (signal.SIG_IGN, signal.SIG_DFL, None)
+    hit: list[int] = []
     _pending.append(hit)
 
     def handler(signum: int, frame: Any) -> None:
-        hit.append(True)
-        raise KeyboardInterrupt
+        hit.append(signum)
+        _raise_for(signum)
+
+    def again() -> KeyboardInterrupt:
+        return Terminated() if signal.SIGTERM in hit else KeyboardInterrupt()
 
     signal.signal(signal.SIGINT, handler)
+    if watch_term:
+        signal.signal(signal.SIGTERM, handler)
     try:
         yield
     except BaseException:
         if hit:
-            raise KeyboardInterrupt from None
+            raise again() from None
         raise
     finally:
         signal.signal(signal.SIGINT, previous)
+        if watch_term:
+            signal.signal(signal.SIGTERM, previous_term)
         _pending.remove(hit)
     if hit:
-        raise KeyboardInterrupt
+        raise again()
 
 
 @contextmanager
@@ -88,8 +125,8 @@ def quiet_solver_warning() -> Iterator[None]:
             os.write(2, b"".join(kept))
 
 
-#: the SIGINTs each open :func:`guard` has received (innermost last)
-_pending: list[list[bool]] = []
+#: the signals each open :func:`guard` has received (innermost last)
+_pending: list[list[int]] = []
 
 
 def check() -> None:
@@ -98,8 +135,9 @@ def check() -> None:
     it arrived in, not after every remaining mesh pass (IPOPT does not always stop on it: with hepsopt's
     KKT solver a Ctrl-C in the first pass of ``min_time_egress`` ended that pass as
     ``Solved_To_Acceptable_Level`` and the solve went on for 1.7 s)."""
-    if any(_pending):
-        raise KeyboardInterrupt
+    for hit in _pending:
+        if hit:
+            raise Terminated if signal.SIGTERM in hit else KeyboardInterrupt
 
 
 def ignore_in_worker() -> None:

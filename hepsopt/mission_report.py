@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from .hybrid import Mission, Powertrain, mission_summary
+from .outdir import open_text, write_text
 from .solution_report import _num
 
 
@@ -25,11 +26,11 @@ def write_mission(pt: Powertrain, mission: Mission, model: str, out: Path) -> li
     if pt.optimal is not None:
         data["optimal"] = pt.optimal.summary()
     jpath = out / "mission.json"
-    jpath.write_text(json.dumps(data, indent=1, default=_num))
+    write_text(jpath, json.dumps(data, indent=1, default=_num))
     cpath = out / "timeseries.csv"
     series = pt.ledger.series
     names = ["t", "v", "v_target", "soc", "P_motor", "P_battery", "P_generator", "engine_on"]
-    with cpath.open("w", newline="") as fh:
+    with open_text(cpath, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["t_s", "v_m_s", "v_target_m_s", "soc", "P_motor_W", "P_battery_W", "P_generator_W", "engine_on"])
         for row in zip(*[series[n] for n in names], strict=True):

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import IO
 
 from .errors import InputError
 
@@ -40,3 +43,35 @@ def prepare_output_file(path: str | Path, flag: str = "--out") -> Path:
     if out.exists() and not os.access(out, os.W_OK):
         raise InputError(f"{flag} {out}: the file cannot be written")
     return out
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary name beside ``path`` for the block to write; renamed to ``path`` when the block ends
+    well, removed otherwise. A full disk or a file-size limit so never leaves a truncated or empty output;
+    an :class:`OSError` comes out naming ``path`` (the command line says "cannot write PATH: why")."""
+    final = Path(path)
+    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
+    try:
+        yield tmp
+        os.replace(tmp, final)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror or str(exc), str(final)) from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (:func:`atomic_path`)."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+    return Path(path)
+
+
+@contextlib.contextmanager
+def open_text(path: str | Path, newline: str | None = None) -> Iterator[IO[str]]:
+    """``open(path, "w")`` atomically (:func:`atomic_path`), for a CSV writer."""
+    with atomic_path(path) as tmp, tmp.open("w", newline=newline) as fh:
+        yield fh

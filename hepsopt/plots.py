@@ -10,6 +10,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from .outdir import atomic_path
 from .paper import ANGLES_DEG, ReplayResult, _mkey, _tkey  # noqa: E402
 
 _LOAD = {665.0: "25 %", 730.0: "50 %", 795.0: "75 %", 860.0: "100 %"}
@@ -18,8 +19,11 @@ _LOAD = {665.0: "25 %", 730.0: "50 %", 795.0: "75 %", 860.0: "100 %"}
 def _save(fig: plt.Figure, path: Path, layout: bool = True) -> Path:
     if layout:
         fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+    finally:
+        plt.close(fig)
     return path
 
 

@@ -6,6 +6,7 @@ import csv
 import math
 from pathlib import Path
 
+from .outdir import open_text, write_text
 from .paper import ReplayResult, reported_numbers, summary
 from .simulate import Trajectory
 
@@ -16,7 +17,7 @@ def write_trajectories_csv(trajectories: dict[str, Trajectory], path: Path) -> P
         return path
     out_names = sorted(set().union(*(tr.outputs for tr in trajectories.values())))
     state_names = list(next(iter(trajectories.values())).states)
-    with path.open("w", newline="") as fh:
+    with open_text(path, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["case", "t_s", *state_names, *out_names])
         for case, tr in trajectories.items():
@@ -47,7 +48,7 @@ def write_comparison(rows: list[tuple[str, str, float, float, float]], out: Path
                      validity: list[dict] | None = None) -> dict:
     """``comparison.csv`` (quantity,unit,paper,hepsopt,rel_error) and ``comparison.md`` (with the ``validity``
     entries of the runs); returns the summary."""
-    with (out / "comparison.csv").open("w", newline="") as fh:
+    with open_text(out / "comparison.csv", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["quantity", "unit", "paper", "hepsopt", "rel_error"])
         for q, unit, p, h, rel in rows:
@@ -64,7 +65,7 @@ def write_comparison(rows: list[tuple[str, str, float, float, float]], out: Path
     for q, unit, p, h, rel in rows:
         rel_txt = "n/a" if not math.isfinite(rel) else f"{100 * rel:+.2f} %"
         lines.append(f"| {q} | {unit} | {_fmt(p)} | {_fmt(h)} | {rel_txt} | {desc[q][2]} |")
-    (out / "comparison.md").write_text("\n".join(lines) + "\n")
+    write_text(out / "comparison.md", "\n".join(lines) + "\n")
     return summ
 
 
@@ -79,7 +80,7 @@ def write_replay(res: ReplayResult, out: Path) -> list[Path]:
     curves = {k: v for k, v in res.curves.items() if k.startswith("gradeability.")}
     if curves:
         path = out / "gradeability.csv"
-        with path.open("w", newline="") as fh:
+        with open_text(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["case", "speed_kmh", "grade_percent"])
             for k, (x, y) in curves.items():

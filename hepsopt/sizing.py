@@ -337,6 +337,78 @@ class Sizer:
                                       f"within the bounds ({up}): {str(last).removeprefix('infeasible: ')}")
         return z_used, results
 
+    def unreachable_steady(self, say: Any = None) -> str | None:
+        """Before the co-design NLP: for each steady requirement (a top speed, a gradeability) the start
+        design misses, the design within the bounds that meets its rows best (max t s.t. every row >= t: a
+        small NLP of the design alone, well under a second). The rows are the co-design NLP's own, so where
+        even that design leaves one below zero (by more than 1 % of its scale) no design meets the
+        requirement: a diagnosis naming it and that row's best value; else None."""
+        for req in self.spec.requirements:
+            if req.kind in ("transient", "acceleration"):
+                continue
+            value, limit, unit, sense = self.steady_value(self.start, req)
+            if sense != "min" or value >= limit:
+                continue
+            zs, t = ca.MX.sym("z", len(self.names)), ca.MX.sym("t")
+            rows = self.steady_rows(zs * ca.DM(self.design.scale), req)
+            if not rows:
+                continue
+            exprs = ca.vertcat(*[expr for _, expr, _ in rows])
+            solver = ca.nlpsol("steady_best", "ipopt", {"x": ca.vertcat(zs, t), "f": -t, "g": exprs - t},
+                               {"ipopt": {"print_level": 0, "sb": "yes", "max_iter": 500}, "print_time": False,
+                                "error_on_fail": False})
+            scale = self.design.scale
+            res = solver(x0=np.append(self.start / scale, 0.0), lbx=np.append(self.design.lower / scale, -np.inf),
+                         ubx=np.append(self.design.upper / scale, np.inf), lbg=0.0, ubg=np.inf)
+            if not solver.stats().get("success"):
+                continue
+            x = np.asarray(res["x"]).ravel()
+            best, worst = x[:-1] * scale, float(x[-1])
+            if say:
+                say(f"requirement '{req.name}': {value:.4g} {unit} at the start design; its rows within the bounds "
+                    f"at best {worst:+.3g} (>= 0 to meet it)")
+            if worst < -1e-2:
+                values = np.asarray(ca.Function("rows", [zs], [exprs])(best / scale)).ravel()
+                k = int(np.argmin(values))
+                label, _, row_scale = rows[k]
+                row_unit = "N" if ("force" in label or "thrust" in label) else "rad/s"
+                at = ", ".join(f"{n} = {v:.4g}" for n, v in zip(self.names, best, strict=True))
+                return (f"infeasible: requirement '{req.name}' needs {limit:g} {unit}, but no design within the "
+                        f"bounds meets it: at best {label} = {values[k] * row_scale:.4g} {row_unit} there (at {at}); "
+                        "widen the design bounds or relax the requirement")
+        return None
+
+    def unreachable(self, transient: list[Requirement], results: list[SolveResult], z0: np.ndarray,
+                    say: Any = None) -> str | None:
+        """Before the co-design NLP: for each transient requirement the start design misses, the least time
+        any design within the bounds reaches (the requirement's own time as the objective of one co-design
+        scenario, no other row: seconds); a diagnosis naming the first whose least time is more than 1 % above
+        its limit, or None. (Without it the co-design NLP spent up to 3000 iterations, 16 minutes, finding that out.)"""
+        for req, res in zip(transient, results, strict=True):
+            limit = self.limit(req)
+            if not math.isfinite(limit) or res.final_time_s <= limit:
+                continue
+            t1 = time.perf_counter()
+            solver = res.extras.get("solver") or self._solver(req)
+            scenario = Scenario(req.name, solver._ocp(), res.extras["transcription"].meshes,
+                                self.parameter_function(req), weight=0.0)
+            z, m = ca.MX.sym("z", len(self.names)), ca.MX.sym("m", 1)
+            nlp = CoDesignNLP(self.design, [scenario], ca.Function("least_time", [z, m], [m[0]]),
+                              ca.Function("none", [z, m], [ca.MX(0, 1)]), _IPOPT, np.zeros(0), np.zeros(0))
+            best = nlp.solve(self._q([req]), z0, [res.solution], objective_scale=max(res.final_time_s, 1e-3))
+            self._rounds.append(best.attempts)
+            least = float(best.metrics[0]) if best.success else float("nan")
+            if say:
+                say(f"requirement '{req.name}': {res.final_time_s:.4g} s at the start design, least time within "
+                    f"the bounds {least:.4g} s ({best.status}, {time.perf_counter() - t1:.1f} s); limit {limit:g} s")
+            # a margin of 1 %: the least time is on the start design's mesh, not refined for its own design
+            if best.success and least > limit * 1.01:
+                at = ", ".join(f"{n} = {v:.4g}" for n, v in zip(self.names, best.design, strict=True))
+                return (f"infeasible: requirement '{req.name}' needs {limit:g} s, but the least time any design "
+                        f"within the bounds reaches is {least:.4g} s (IPOPT's optimum from the start design, at "
+                        f"{at}): widen the design bounds or relax the requirement")
+        return None
+
     def build(self, transient: list[Requirement], results: list[SolveResult], relaxed: tuple[str, ...] = ()
               ) -> tuple[CoDesignNLP, list[str]]:
         """The co-design NLP on the meshes (and at the scales) of the solves ``results``."""
@@ -390,6 +462,12 @@ class Sizer:
                                 diagnosis=str(exc))
         timing["guess_s"] = time.perf_counter() - t0
         say(f"start design solved ({len(transient)} transient requirements) in {timing['guess_s']:.1f} s")
+        unmet = self.unreachable_steady(say) or self.unreachable(transient, results, z0, say)
+        if unmet:
+            timing["total_s"] = time.perf_counter() - t0
+            return SizingResult(status="infeasible", objective=float("nan"), objective_name=self.spec.objective,
+                                design={}, requirements=[], verification={}, timing=timing, iterations=0,
+                                diagnosis=unmet)
         build_s = solve_s = resolve_s = 0.0
         iterations = 0
         res: CoDesignResult | None = None

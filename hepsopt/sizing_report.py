@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 import scipy
 
+from .outdir import write_text
 from .sizing import SizingResult, design_vehicle_toml
 from .sizing_spec import LOW_GEAR, SizingSpec
 from .solution_report import _num
@@ -54,11 +55,11 @@ def write_sizing(res: SizingResult, spec: SizingSpec, model: str, out: Path) -> 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     jpath = out / "sizing.json"
-    jpath.write_text(json.dumps(sizing_dict(res, spec, model), indent=1, default=_num))
+    write_text(jpath, json.dumps(sizing_dict(res, spec, model), indent=1, default=_num))
     paths.append(jpath)
     if res.vehicle is not None:
         tpath = out / "design.toml"
-        tpath.write_text(design_vehicle_toml(res, spec))
+        write_text(tpath, design_vehicle_toml(res, spec))
         paths.append(tpath)
     return paths
 

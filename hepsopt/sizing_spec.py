@@ -173,6 +173,10 @@ class SizingSpec:
         spec = self
         for key, value in values.items():
             head, _, tail = key.partition(".")
+            if not tail and key in spec.design_names:
+                raise InputError(f"--set {key}: a design variable of this sizing (the sizer chooses it); pin it with "
+                                 f"--set {key}.lower={value:g} --set {key}.upper={value:g}, or bound it with "
+                                 f"{key}.lower / {key}.upper")
             if not tail and key in FIELDS:
                 spec = replace(spec, vehicle_overrides={**spec.vehicle_overrides, key: check_value(key, value,
                                                                                                     "--set")})

@@ -14,6 +14,7 @@ import numpy as np
 import scipy
 
 from .egress import SolveResult
+from .outdir import open_text, write_text
 from .problems import Problem
 from .vehicle import Vehicle
 
@@ -101,10 +102,10 @@ def write_solution(res: SolveResult, problem: Problem, vehicle: Vehicle, model: 
     out.mkdir(parents=True, exist_ok=True)
     data = solution_dict(res, problem, vehicle, model)
     jpath = out / "solution.json"
-    jpath.write_text(json.dumps(data, indent=1, default=_num))
+    write_text(jpath, json.dumps(data, indent=1, default=_num))
     cpath = out / "trajectory.csv"
     names = sorted(set().union(*(o.keys() for o in res.outputs)) - {"t", "s", "v", "E_batt"})
-    with cpath.open("w", newline="") as fh:
+    with open_text(cpath, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["phase", "t_s", "s_m", "v_m_s", "E_batt_J", *names])
         for name, o in zip(problem.phases, res.outputs, strict=True):

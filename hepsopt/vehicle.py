@@ -347,8 +347,17 @@ def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     if not p.is_file():
         raise InputError(f"{what} file not found: {p}")
     try:
-        with p.open("rb") as fh:
-            return tomllib.load(fh)
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise InputError(f"{what} file {p}: cannot read ({exc.strerror or exc})") from None
+    try:
+        text = raw.removeprefix(b"\xef\xbb\xbf").decode("utf-8")  # a byte-order mark some editors write
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise InputError(f"{what} file {p} is not UTF-8 text (byte 0x{raw[exc.start]:02x} on line {line}): "
+                         "save it as UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{what} file {p} is not valid TOML: {exc}") from None
 

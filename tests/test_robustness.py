@@ -431,6 +431,11 @@ def test_a_wheel_install_runs_from_any_folder(tmp_path):
                         "friction=0.5,0.8", "--workers", "2", "--out", "d"], capture_output=True, text=True,
                        cwd=work, timeout=600)
     assert r.returncode == 0 and "simulated 2" in r.stdout, r.stderr
+    # the shipped cycles are in the wheel (its package data listed only the TOML files)
+    r = subprocess.run([py, "-m", "hepsopt", "mission", "lake_tour", "--out", "m"], capture_output=True, text=True,
+                       cwd=work, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert json.loads((work / "m" / "mission.json").read_text())["distance_km"] > 30.0
 
 
 def test_run_doe_in_a_script_without_a_main_guard(tmp_path):
@@ -464,8 +469,17 @@ def test_the_api_is_the_cli_twin(tmp_path):
 
 
 def test_version():
+    """--version is the installed distribution's version (importlib.metadata, from the package's own
+    ``__version__`` at build time), and ``dir(hepsopt)`` lists every name of ``__all__``."""
+    from importlib.metadata import version
+
+    import hepsopt
+
     r = _cli("--version")
-    assert r.returncode == 0 and r.stdout.strip() == "hepsopt 0.1.0"
+    assert r.returncode == 0 and r.stdout.strip() == f"hepsopt {version('hepsopt')}"
+    assert version("hepsopt") == hepsopt.__version__
+    assert set(hepsopt.__all__) <= set(dir(hepsopt))
+    assert all(getattr(hepsopt, name) is not None for name in hepsopt.__all__)
 
 
 def test_the_motor_envelope_covers_the_water_operating_points():

@@ -143,10 +143,13 @@ def boundary_plan(spec: SweepSpec) -> list[tuple[float, tuple[str, float] | None
 
 
 def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str | None = None,
-                     dask_local: int | None = None, progress: bool = True) -> tuple[list[dict[str, Any]], bool]:
+                     dask_local: int | None = None, progress: bool = True, retry_failed: bool = False
+                     ) -> tuple[list[dict[str, Any]], bool]:
     """The feasibility boundary of a finished sweep (least friction per angle and value of a third factor),
     its bisections run in parallel like the points and each stored as it finishes; bisections already in
-    the store are reused. Returns (the boundary rows of :func:`boundary_plan`, interrupted)."""
+    the store are reused, but for those that found no boundary (a failed or timed-out solve) with
+    ``retry_failed`` (``--retry-failed``, as for the points). Returns (the boundary rows of
+    :func:`boundary_plan`, interrupted)."""
     store = Store(Path(out) / "doe.sqlite")
     try:
         rows = store.rows()
@@ -157,7 +160,8 @@ def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, schedul
         stored = {b["key"]: b for b in store.boundary()}
         tasks = []
         for angle, group in plan:
-            if boundary_key(angle, group[1] if group else None) in stored:
+            known = stored.get(boundary_key(angle, group[1] if group else None))
+            if known is not None and not (retry_failed and str(known["status"]).startswith("not found")):
                 continue
             here = [r for r in rows if math.isclose(r["slipway_angle_deg"], angle)
                     and (group is None or math.isclose(r[group[0]], group[1]))]

@@ -16,6 +16,8 @@ from ..vehicle import FIELDS, check_value
 #: a factor that is not a field: the payload, mass = curb mass + payload
 PAYLOAD = "payload_kg"
 DESIGNS = ("grid", "lhs", "sobol")
+#: the most points one sweep may have (a grid's product of counts, a sampling design's samples)
+MAX_POINTS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,8 @@ def parse_vary(text: str, design: str = "grid") -> Factor:
                 start, stop, count = float(parts[0]), float(parts[1]), int(parts[2])
                 if count < 1:
                     raise InputError(f"{where}: empty range (COUNT = {count}, allowed >= 1)")
+                if count > MAX_POINTS:  # refused before a single value is made
+                    raise InputError(f"{where}: COUNT = {count:,}: allowed at most {MAX_POINTS:,} points in one sweep")
                 if count > 1 and start == stop:
                     raise InputError(f"{where}: empty range (START = STOP with COUNT = {count})")
                 if count == 1 and start != stop:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import multiprocessing as mp
+import re
 import sys
 import types
 from collections.abc import Callable, Iterator
@@ -39,6 +40,24 @@ class _WorkerProcess(mp.context.SpawnProcess):
 
 class _WorkerContext(mp.context.SpawnContext):
     Process = _WorkerProcess
+
+
+#: what a Dask scheduler's address looks like: PROTOCOL://HOST:PORT (or HOST:PORT)
+_SCHEDULER = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):\d{1,5}$")
+
+
+def check_executor_flags(workers: int | None, scheduler: str | None, dask_local: int | None) -> None:
+    """One line, before any work, for flags that contradict each other or a scheduler address that is not
+    one: ``--workers`` (local processes), ``--scheduler`` (a running Dask cluster, whose workers are its
+    own) and ``--dask-local`` (a Dask cluster of that many workers started here) choose how points run,
+    one of them."""
+    given = [f for f, v in (("--workers", workers), ("--scheduler", scheduler), ("--dask-local", dask_local))
+             if v is not None]
+    if len(given) > 1:
+        raise InputError(f"{' and '.join(given)}: give one (--workers runs local processes, --scheduler a running "
+                         "Dask cluster's workers, --dask-local a Dask cluster of that many workers here)")
+    if scheduler is not None and not _SCHEDULER.match(scheduler.strip()):
+        raise InputError(f"--scheduler {scheduler}: allowed a Dask scheduler's address, tcp://HOST:PORT")
 
 
 def execute(fn: Callable[..., Any], tasks: list[tuple], workers: int = 1, scheduler: str | None = None,

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import sqlite3
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +25,7 @@ class Store:
         folder the user cannot write to can still be reported). An unusable file is an
         :class:`InputError`."""
         self.path = Path(path)
+        self.readonly = readonly
         try:
             if readonly:
                 # a finished sweep in a read-only folder: SQLite cannot make its WAL index there, so read the
@@ -35,6 +38,10 @@ class Store:
             self.db = sqlite3.connect(self.path)
             self._create()
         except (sqlite3.Error, OSError) as exc:
+            damaged = isinstance(exc, sqlite3.DatabaseError) and not isinstance(exc, sqlite3.OperationalError)
+            if damaged and self.path.exists():
+                raise InputError(f"{self.path}: cannot read the sweep database ({exc}): move it away or use another "
+                                 "--out") from None
             raise InputError(f"{self.path}: cannot {'read' if readonly else 'write'} the sweep database ({exc})"
                              ) from None
 
@@ -105,7 +112,13 @@ class Store:
         return [dict(zip(names, r, strict=True)) for r in cur]
 
     def close(self) -> None:
-        """Close the database."""
+        """Close the database; a store opened for writing is folded back into its one file (no
+        ``doe.sqlite-wal`` and ``-shm`` left beside a finished sweep)."""
+        if not self.readonly:
+            try:
+                self.db.execute("PRAGMA journal_mode=DELETE")
+            except sqlite3.Error:  # another connection still has it open: SQLite keeps the WAL
+                pass
         self.db.close()
 
     def __enter__(self) -> Store:
@@ -113,6 +126,46 @@ class Store:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+#: the lock file of a sweep folder (:func:`folder_lock`)
+LOCK_NAME = ".doe.lock"
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path) -> Iterator[None]:
+    """Hold the sweep folder ``folder`` for this process while the block runs: a second sweep into the same
+    folder (which would solve every point twice and interleave the store) is refused with one line naming
+    the process that holds it. An advisory lock (``flock``) on ``folder/.doe.lock``, released when the
+    process ends however it ends; where the file system has no locks, no lock is taken."""
+    import fcntl
+    import socket
+    import sys
+
+    path = Path(folder) / LOCK_NAME
+    try:
+        fh = open(path, "a+")  # noqa: SIM115  (held open for the block)
+    except OSError as exc:
+        raise InputError(f"{folder}: cannot write the sweep's lock file ({exc.strerror or exc})") from None
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "another process"
+            raise InputError(f"{folder}: another sweep is running in this folder ({holder}); wait for it to "
+                             "finish or use another --out") from None
+        except OSError:  # no locks on this file system
+            yield
+            return
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%d %H:%M:%S')}: "
+                 f"{' '.join(sys.argv[1:]) or 'run_doe'}\n")
+        fh.flush()
+        yield
+    finally:
+        fh.close()
 
 
 def boundary_key(angle: float, group_value: float | None) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -12,7 +13,7 @@ from typing import Any
 from ..errors import InputError
 from ..outdir import prepare_output_dir
 from ..problems import load_problem
-from .designs import DESIGNS, PAYLOAD, Factor, grid_design, normalised, point_key, sample_design
+from .designs import DESIGNS, MAX_POINTS, PAYLOAD, Factor, grid_design, normalised, point_key, sample_design
 from .executors import drain, require_dask
 from .point import MODES, RETRYABLE, SUCCESS, PointResult, SweepConfig, run_point
 from .progress import Progress
@@ -65,8 +66,15 @@ class SweepSpec:
             raise InputError(f"--mode {self.config.mode}: allowed {', '.join(MODES)}")
         if self.design not in DESIGNS:
             raise InputError(f"--design {self.design}: allowed {', '.join(DESIGNS)}")
-        if self.design != "grid" and not 1 <= self.samples <= 1_000_000:
-            raise InputError(f"--samples {self.samples}: allowed 1 to 1000000 for a {self.design} design")
+        if self.design != "grid" and self.samples == 0:
+            raise InputError(f"--design {self.design} needs --samples N (1 to {MAX_POINTS})")
+        if self.design != "grid" and not 1 <= self.samples <= MAX_POINTS:
+            raise InputError(f"--samples {self.samples}: allowed 1 to {MAX_POINTS} for a {self.design} design")
+        if self.design == "grid":
+            sizes = [len(f.values) for f in self.factors]
+            if math.prod(sizes) > MAX_POINTS:
+                raise InputError(f"--vary: the grid has {math.prod(sizes):,} points "
+                                 f"({' x '.join(map(str, sizes))}): allowed at most {MAX_POINTS:,} in one sweep")
         load_problem(self.config.problem)
         corners = [{f.name: v for f, v in zip(self.factors, combo, strict=True)}
                    for combo in itertools.product(*[(f.low, f.high) for f in self.factors])]
