@@ -288,3 +288,36 @@ def test_a_steady_requirement_no_design_can_meet_is_found_at_once(tmp_path):
     f = phases.land_forces(v, 0.0, veh, 0.0, model_options("consistent"))
     load = float(f["F_f"] + f["F_w"])
     assert deficit == pytest.approx(veh.driveline_efficiency * 20e3 / v - load, rel=0.02)
+
+
+def test_summary_writes_an_axle_that_lifts_off_as_no_load(tmp_path):
+    """A least axle load of -0.033 N (the NLP's tolerance where an axle just lifts off) is no load, not a pull."""
+    from hepsopt.doe_report import write_summary
+
+    base = {"status": "optimal", "final_time_s": 2.0, "energy_J": 1e4, "peak_power_W": 9e3, "peak_traction_use": 1.0,
+            "verification_error": 1e-7, "total_s": 1.0, "solver": {"used": ["mumps"], "retries": []}}
+    rows = [{**base, "friction": 0.4, "min_normal_load_N": -0.03302},
+            {**base, "friction": 0.6, "min_normal_load_N": 812.0}]
+    meta = {"factors": ["friction"], "ranges": {"friction": [0.4, 0.6]}, "design": "grid", "mode": "optimal"}
+    text = write_summary(meta, rows, [], tmp_path).read_text()
+    assert ("| least axle load (the lesser axle) | 0 N (an axle lifts off: -0.033 N, within the solver's "
+            "tolerance) |") in text
+    assert "| greatest axle load (the lesser axle) | 812 N |" in text
+    assert "Linear solver: mumps; 0 of 2 solved points needed a retry" in text
+
+
+def test_the_shipped_problem_comments_state_their_numbers():
+    """lake_tour.toml names the friction its egress climbs on (the vehicle's, 0.7: it said 0.4), and
+    min_energy_egress.toml the least time of its climb (7.362 s: it said 7.30 s), solved here."""
+    import re
+
+    from hepsopt.api import solve_problem
+    from hepsopt.vehicle import load_vehicle
+
+    root = Path(__file__).resolve().parents[1] / "problems"
+    mu = float(re.search(r"the vehicle's mu ([0-9.]+)", (root / "lake_tour.toml").read_text()).group(1))
+    assert mu == load_vehicle().friction
+    text = (root / "min_energy_egress.toml").read_text()
+    stated = float(re.search(r"the minimum time is ([0-9.]+) s", text).group(1))
+    _, _, res, _ = solve_problem("min_time_egress")
+    assert stated == pytest.approx(res.final_time_s, abs=5e-4)
