@@ -9,6 +9,7 @@ traceback is a bug.
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import sqlite3
 import sys
@@ -83,6 +84,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
         for q, v in sorted(res.numbers.items()):
             print(f"  {q:<32} {v:.5g}")
     print(f"wrote {out}/comparison.csv, comparison.md, time series and figures")
+    args.report_target = ("replay", out)
     return 0
 
 
@@ -116,6 +118,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     for entry in result.limits_exceeded:
         print(limit_warning(entry), file=sys.stderr)
     print(f"wrote {out}/solution.json, trajectory.csv and {len(paths) - 2} figures")
+    args.report_target = ("solve", out)
     return 0
 
 
@@ -155,6 +158,7 @@ def cmd_doe(args: argparse.Namespace) -> int:
         warn(e for r in store.rows() for e in r["validity"])
     figures = [p.name for p in sorted([*out.glob("map_*.png"), *out.glob("line_*.png")])]
     print(f"wrote {out}/" + ", ".join(["doe.sqlite", "results.csv", *figures, "summary.md"]))
+    args.report_target = ("doe", out)
     return 0
 
 
@@ -180,6 +184,7 @@ def cmd_size_energy(args: argparse.Namespace) -> int:
     plot_energy_sizing(data, spec, out)
     print(format_energy_summary(data))
     print(f"timing: {data['timing_s']:.1f} s; wrote {out}/energy_sizing.json and design_space.png")
+    args.report_target = ("energy_size", out)
     return 0
 
 
@@ -220,6 +225,7 @@ def cmd_size(args: argparse.Namespace) -> int:
           + (f", grid {t['grid_s']:.1f}" if "grid_s" in t else "") + (f", Pareto {t['pareto_s']:.1f}" if
                                                                       "pareto_s" in t else "") + ")")
     print(f"wrote {out}/design.toml, sizing.json and {len(paths) - 2} figures")
+    args.report_target = ("size", out)
     if not res.verification.get("all_met", False):
         print(f"hepsopt: warning: a requirement is missed in the re-solve or simulation (worst margin "
               f"{100 * res.verification['worst_margin']:.4f} %)", file=sys.stderr)
@@ -265,6 +271,7 @@ def cmd_mission(args: argparse.Namespace) -> int:
     print(f"range on a full charge and one tank at this mission's consumption: {rng}; trace missed for "
           f"{m['trace_miss']['time_s']:.0f} s, {m['trace_miss']['distance_m']:.1f} m short")
     print(f"wrote {out}/mission.json, timeseries.csv, mission.png, energy_split.png and fuel_map.png")
+    args.report_target = ("mission", out)
     return 0
 
 
@@ -274,6 +281,7 @@ def cmd_doe_report(args: argparse.Namespace) -> int:
     out = prepare_output_dir(args.out) if args.out else None
     paths = write_reports(args.directory, out)
     print(f"wrote {', '.join(str(p) for p in paths)}")
+    args.report_target = ("doe", paths[0].parent if paths else Path(args.directory))
     return 0
 
 
@@ -341,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", default="paper", choices=["paper", "consistent", "printed"],
                    help="paper as implemented (default), every erratum fixed, or as printed")
     common(p, "output folder (default results/replay/SCENARIO_MODEL/, e.g. results/replay/all_paper/)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("solve", help="solve an optimal egress problem (problems/NAME.toml or a path)")
@@ -351,6 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                    help="override a vehicle or problem parameter by its TOML name, e.g. slipway_angle_deg=12")
     p.add_argument("--out", help="output folder (default results/solve/<problem>/)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("doe", help="sweep a problem over vehicle and problem parameters (resumable)")
@@ -378,6 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start each solve from the nearest solved point (faster; the answers may then depend on "
                         "the order of the points, see the README)")
     p.add_argument("--out", help="output folder (default results/doe/<problem>/)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_doe)
 
     p = sub.add_parser("size", help="size the motor, gearing and propeller for every requirement, or the battery "
@@ -396,6 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-swarm", action="store_true",
                    help="energy sizing: skip the swarm (differential evolution) and its cross-checks")
     p.add_argument("--out", help="output folder (default results/size/<name>/)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_size)
 
     p = sub.add_parser("mission", help="simulate the series-hybrid powertrain over a mission (cycles, water, idle)")
@@ -406,11 +418,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --ems optimal: the SOC to end at (default: the initial, charge-sustaining)")
     p.add_argument("--model", default=None, choices=["consistent", "paper", "printed"])
     common(p, "output folder (default results/mission/MISSION_EMS/, e.g. results/mission/lake_tour_thermostat/)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_mission)
 
     p = sub.add_parser("doe-report", help="redraw a sweep's CSV, maps and summary from its database")
     p.add_argument("directory")
     p.add_argument("--out", help="write the reports here (default: the sweep's folder; the database is only read)")
+    p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_doe_report)
 
     p = sub.add_parser("calibrate", help="fit the parameters the paper does not print")
@@ -422,6 +436,37 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("list", help="vehicle parameters and model options")
     p.set_defaults(func=cmd_list)
     return parser
+
+
+class _Tee(io.StringIO):
+    """stdout, also kept (the terminal summary goes into ``report.html``)."""
+
+    def __enter__(self) -> _Tee:
+        self._stdout = sys.stdout
+        sys.stdout = self
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        sys.stdout = self._stdout
+
+    def write(self, text: str) -> int:
+        self._stdout.write(text)
+        return super().write(text)
+
+    def flush(self) -> None:
+        self._stdout.flush()
+
+
+def _write_report(args: argparse.Namespace, printed: str, argv: list[str] | None) -> None:
+    """``report.html`` of the command that just finished (:mod:`hepsopt.html_report`), unless ``--no-report``."""
+    target = getattr(args, "report_target", None)
+    if target is None or getattr(args, "no_report", False):
+        return
+    from .html_report import REPORTS
+
+    kind, out = target
+    path = REPORTS[kind](out, printed, sys.argv[1:] if argv is None else list(argv))
+    print(f"wrote {path}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -437,7 +482,9 @@ def main(argv: list[str] | None = None) -> int:
         said = linear_solver.notice()
         if said:
             print(f"hepsopt: {said}", file=sys.stderr)
-        code = int(args.func(args))
+        with _Tee() as printed:
+            code = int(args.func(args))
+        _write_report(args, printed.getvalue(), argv)
         sys.stdout.flush()  # inside the try: a reader gone away shows here, not at the exit
         return code
     except HepsoptError as exc:

@@ -26,6 +26,11 @@ def test_replay_transition_writes_comparison_and_figures(tmp_path):
     for f in ("comparison.md", "transition_timeseries.csv", "fig13_draft.png", "fig14_speed.png",
               "fig15_resistance.png", "fig16_power.png"):
         assert (out / f).stat().st_size > 0
+    # the run's page, in a real browser: the paper comparison, one row per number of comparison.csv
+    from browser_check import check_report
+
+    check_report(out / "report.html", {"compared": len(rows)}, "replay")
+    assert "table2.u_end.m860.theta20" in (out / "report.html").read_text()
 
 
 @pytest.mark.parametrize("args, fragment", [

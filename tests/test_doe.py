@@ -145,6 +145,15 @@ def test_replay_sweep_survives_sigkill_and_resumes_each_point_once(tmp_path):
         table = list(csv.DictReader(fh))
     assert len(table) == 14 and {"slipway_angle_deg", "friction", "status", "final_time_s"} <= set(table[0])
     assert "# Sweep of min_time_egress" in (out / "summary.md").read_text()
+    # ... and the run's page, in a real browser: the counts of results.csv, the maps, the summary
+    from browser_check import check_report
+
+    counts: dict[str, int] = {}
+    for row in table:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    check_report(out / "report.html", {"points": 14, **{f"count.{k}": v for k, v in counts.items()}}, "doe")
+    assert "# Sweep of" not in (out / "report.html").read_text() and "Sweep of min_time_egress" in (
+        out / "report.html").read_text()  # the summary's Markdown rendered
 
 
 def _replay_times(folder: Path, vary: list[str], **executor) -> tuple[dict, dict]:

@@ -157,6 +157,14 @@ def test_mission_cli_writes_its_report_for_each_ems(tmp_path):
         if ems == "optimal":  # charge-sustaining, verified by its replay
             assert data["optimal"]["status"] == "Solve_Succeeded" and data["optimal"]["replay_soc_error"] < 1e-9
             assert data["soc_final"] == pytest.approx(0.8, abs=1e-9)
+            # the run's page, in a real browser: its numbers are mission.json's
+            from browser_check import check_report
+
+            check_report(out / "report.html", {k: data[k] for k in ("fuel_kg", "distance_km", "duration_s",
+                                                                    "soc_final", "energy_balance_rel_error")},
+                         "mission")
+            page = (out / "report.html").read_text()
+            assert "Energy ledger (kJ)" in page and "Optimal EMS" in page and "python -m hepsopt mission" in page
     bad = tmp_path / "bad.toml"
     bad.write_text('kind = "mission"\n[[segments]]\nkind = "water"\ndistance_km = 2.0\nspeed_kmh = 90.0\n')
     proc = subprocess.run([sys.executable, "-m", "hepsopt", "mission", str(bad)], capture_output=True, text=True)

@@ -249,6 +249,12 @@ def test_shipped_sizing_meets_every_requirement_in_the_independent_checks(tmp_pa
         assert data["verification"][name]["replay_rel_error"] < 1e-4
     for fig in ("scenarios.png", "torque_speed.png"):
         assert (out / fig).stat().st_size > 10_000
+    # the run's page, in a real browser: the requirements and margins of sizing.json
+    from browser_check import check_report
+
+    check_report(out / "report.html", {"objective": data["objective"], "motor_mass_kg": data["motor_mass_kg"],
+                                       **{f"requirement.{r['name']}": r["value"] for r in data["requirements"]}},
+                 "size")
     # the written vehicle is one `solve` accepts: the slipway case at 20 deg takes the sized time
     proc = _cli("solve", "paper_transition", "--vehicle", str(out / "design.toml"), "--set", "slipway_angle_deg=20",
                 "--out", str(tmp_path / "solve"))

@@ -171,6 +171,15 @@ def test_cli_solve_paper_transition_writes_solution_csv_and_plots(tmp_path):
               "resistance.png"):
         assert (tmp_path / f).stat().st_size > 0
     assert "verification" in r.stdout and "mesh pass 0" in r.stdout
+    # the run's page, in a real browser: self-contained, every figure shown, its numbers solution.json's
+    from browser_check import check_report
+
+    keys = check_report(tmp_path / "report.html", {"status": "optimal", **{k: data[k] for k in (
+        "objective", "final_time_s", "energy_J", "peak_shaft_power_W", "iterations", "collocation_error")},
+        "verification.max_rel_error": data["verification"]["max_rel_error"]}, "solve")
+    assert len(keys) >= 9
+    page = (tmp_path / "report.html").read_text()
+    assert "holtrop_bluff" in page and "python -m hepsopt solve paper_transition" in page and "linear solver" in page
 
 
 @pytest.mark.parametrize("args, code, fragment", [
