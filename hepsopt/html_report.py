@@ -162,7 +162,9 @@ def vehicle_changes(sections: dict[str, dict[str, Any]]) -> str:
     for section, values in sections.items():
         for name, value in values.items():
             base = packaged.get(section, {}).get(name)
-            if base != value:
+            same = (isinstance(base, int | float) and isinstance(value, int | float)
+                    and math.isclose(base, value, rel_tol=1e-9, abs_tol=1e-12))
+            if base != value and not same:
                 rows.append([section, name, base, value])
     if not rows:
         return "<p>The packaged paper vehicle, unchanged.</p>"
@@ -313,7 +315,8 @@ def size_report(out: Path, summary: str = "", argv: list[str] | None = None) -> 
     design = [[n, _fmt(x["value"]), x["unit"], f"{_fmt(x['lower'])} to {_fmt(x['upper'])}", x["at_bound"]]
               for n, x in d.get("design", {}).items()]
     reqs = [[_esc(r["name"]), _esc(r["kind"]), key(f"requirement.{r['name']}", r["value"]),
-             ("&gt;= " if r["sense"] == "min" else "&lt;= ") + _esc(_fmt(r["limit"])) + " " + _esc(r["unit"]),
+             "-" if r["limit"] is None else ("&gt;= " if r["sense"] == "min" else "&lt;= ") + _esc(_fmt(r["limit"]))
+             + " " + _esc(r["unit"]),
              _esc("-" if r["margin"] is None else f"{100 * r['margin']:.3f} %"), "yes" if r["binding"] else "",
              _esc(r.get("check", ""))] for r in d.get("requirements", [])]
     sections = [("Result", table(["quantity", "value"], numbers, raw=True)),
@@ -322,6 +325,20 @@ def size_report(out: Path, summary: str = "", argv: list[str] | None = None) -> 
                  table(["requirement", "kind", "value", "limit", "margin", "binds", "check"], reqs, raw=True))]
     if d.get("diagnosis"):
         sections.append(("Diagnosis", f"<p>{_esc(d['diagnosis'])}</p>"))
+    if d.get("verification"):
+        ver = []
+        for name, entry in d["verification"].items():
+            if isinstance(entry, dict):
+                ver += [[name, k, _fmt(v)] for k, v in entry.items()]
+            else:
+                ver.append([name, "", _fmt(entry)])
+        sections.append(("Verification (re-solves and simulations at the sized design)",
+                         table(["check", "quantity", "value"], ver)))
+    if (out / "design.toml").exists():
+        from .vehicle import load_vehicle
+
+        sections.append(("Vehicle: what the sized design changes in the packaged one",
+                         vehicle_changes(load_vehicle(out / "design.toml").as_sections())))
     if d.get("grid_check"):
         grid = [[k, _fmt(v)] for k, v in d["grid_check"].items()]
         sections.append(("Grid check", table(["quantity", "value"], grid)))
