@@ -236,8 +236,20 @@ def _fmt(v: Any, digits: int = 4) -> str:
     return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
 
 
+def _value_text(metric: str, value: float, unit: str) -> str:
+    """An extreme of the summary: a least axle load less than a newton below 0 is an axle lifting off (the NLP,
+    and the simulation's contact, hold the load >= 0 to their tolerances), not a pull."""
+    if metric == "min_normal_load_N" and -1.0 < value < 0.0:
+        return f"0 N (an axle lifts off: {value:.2g} N, within the model's tolerance)"
+    return f"{value:.4g} {unit}"
+
+
 def _solver_line(rows: list[dict[str, Any]]) -> str:
-    """The summary's line on the linear solvers the solved points used and their retries."""
+    """The summary's line on the linear solvers the solved points used and their retries (none for a
+    replay sweep: it solves no NLP)."""
+    rows = [r for r in rows if r["status"] == "optimal"]
+    if not rows:
+        return ""
     records = [r.get("solver") or {} for r in rows]
     used = sorted({u for rec in records for u in rec.get("used", [])})
     retried = sum(bool(rec.get("retries")) for rec in records)
@@ -307,21 +319,14 @@ def write_summary(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: li
                 continue
             lo = min(vals, key=lambda r: r[metric])
             hi = max(vals, key=lambda r: r[metric])
-            least = lo[metric] * scale
-            if metric == "min_normal_load_N" and -1.0 < least < 0.0:
-                # the NLP holds the load >= 0 to its tolerance, and between its points by the refinement's
-                # (1e-3 of the row's 1 kN scale): less than a newton below 0 is an axle lifting off, not a pull
-                text = f"0 N (an axle lifts off: {least:.2g} N, within the solver's tolerance)"
-            else:
-                text = f"{least:.4g} {unit}"
-            lines.append(f"| least {label} | {text} | {where(lo)} |")
-            lines.append(f"| greatest {label} | {hi[metric] * scale:.4g} {unit} | {where(hi)} |")
+            lines.append(f"| least {label} | {_value_text(metric, lo[metric] * scale, unit)} | {where(lo)} |")
+            lines.append(f"| greatest {label} | {_value_text(metric, hi[metric] * scale, unit)} | {where(hi)} |")
         ver = [r["verification_error"] for r in ok if r.get("verification_error") is not None]
         if ver:
             lines += ["", f"Worst verification error (replay of the optimal controls): {max(ver):.2e}."]
         times = [r["total_s"] for r in rows if r.get("total_s") is not None]
         lines += [f"Time per point: median {np.median(times):.3f} s, longest {max(times):.2f} s."]
-        lines += [_solver_line(ok)]
+        lines += [line for line in (_solver_line(ok),) if line]
     lines += ["", "## Validity of the empirical models", ""]
     lines += _validity_lines(rows, factors)
     bad = [r for r in rows if r["status"] not in (*SUCCESS, "infeasible")]

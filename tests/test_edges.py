@@ -300,7 +300,7 @@ def test_summary_writes_an_axle_that_lifts_off_as_no_load(tmp_path):
             {**base, "friction": 0.6, "min_normal_load_N": 812.0}]
     meta = {"factors": ["friction"], "ranges": {"friction": [0.4, 0.6]}, "design": "grid", "mode": "optimal"}
     text = write_summary(meta, rows, [], tmp_path).read_text()
-    assert ("| least axle load (the lesser axle) | 0 N (an axle lifts off: -0.033 N, within the solver's "
+    assert ("| least axle load (the lesser axle) | 0 N (an axle lifts off: -0.033 N, within the model's "
             "tolerance) |") in text
     assert "| greatest axle load (the lesser axle) | 812 N |" in text
     assert "Linear solver: mumps; 0 of 2 solved points needed a retry" in text
