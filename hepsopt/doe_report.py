@@ -14,7 +14,7 @@ import numpy as np
 
 from .doe import METRICS, SUCCESS, Store, group_bins
 from .errors import InputError
-from .outdir import atomic_path, open_text, prepare_output_dir, write_text
+from .outdir import open_text, prepare_output_dir, save_figure, write_text
 
 #: the maps drawn over angle x friction: metric, colour-bar label, factor to the plotted unit
 MAPS = (("final_time_s", "minimum egress time (s)", 1.0), ("energy_J", "battery energy (kJ)", 1e-3))
@@ -129,9 +129,7 @@ def plot_lines(factor: str, rows: list[dict[str, Any]], out: Path) -> list[Path]
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        path = out / f"line_{metric}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+        path = save_figure(fig, out / f"line_{metric}.png")
         plt.close(fig)
         paths.append(path)
     return paths
@@ -222,9 +220,7 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
         key = ("grey cells with x: computed, no solution; white: not computed" if gridded
                else "each dot a sample, x: no solution")
         fig.suptitle(f"{title}: {label}" + ("; " if n > 1 else "\n") + key, fontsize=9)
-        path = out / f"map_{metric}.png"
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+        path = save_figure(fig, out / f"map_{metric}.png")
         plt.close(fig)
         paths.append(path)
     return paths

@@ -7,7 +7,7 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 from .errors import InputError
 
@@ -75,3 +75,10 @@ def open_text(path: str | Path, newline: str | None = None) -> Iterator[IO[str]]
     """``open(path, "w")`` atomically (:func:`atomic_path`), for a CSV writer."""
     with atomic_path(path) as tmp, tmp.open("w", newline=newline) as fh:
         yield fh
+
+
+def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> Path:
+    """A matplotlib figure saved to ``path`` atomically (:func:`atomic_path`), its format from the suffix."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
+    return Path(path)

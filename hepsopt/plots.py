@@ -10,7 +10,7 @@ import numpy as np
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .outdir import atomic_path
+from .outdir import save_figure
 from .paper import ANGLES_DEG, ReplayResult, _mkey, _tkey  # noqa: E402
 
 _LOAD = {665.0: "25 %", 730.0: "50 %", 795.0: "75 %", 860.0: "100 %"}
@@ -20,8 +20,7 @@ def _save(fig: plt.Figure, path: Path, layout: bool = True) -> Path:
     if layout:
         fig.tight_layout()
     try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format=Path(path).suffix.lstrip(".") or "png")
+        save_figure(fig, path)
     finally:
         plt.close(fig)
     return path
