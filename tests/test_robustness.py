@@ -250,8 +250,10 @@ def test_doe_report_reads_a_read_only_sweep(tmp_path):
 
 
 def test_a_closed_pipe_ends_quietly():
+    """`hepsopt list | head -0`: the reader is gone before the first line (closed while the child starts, so
+    the child's writes fail whatever the load: reading a line first raced with the child writing all of its
+    output into the pipe's buffer and exiting 0)."""
     proc = subprocess.Popen([*CLI, "list"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    proc.stdout.readline()
     proc.stdout.close()
     err = proc.stderr.read().decode()
     proc.wait(timeout=60)
