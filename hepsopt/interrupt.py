@@ -76,6 +76,16 @@ def guard() -> Iterator[None]:
     signal.signal(signal.SIGINT, handler)
     if watch_term:
         signal.signal(signal.SIGTERM, handler)
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info: Any) -> None:
+        # the handler's KeyboardInterrupt raised inside a C-API call that swallows it (Python 3.13 reports
+        # those, e.g. from CasADi's typemaps, as "Exception ignored in PyObject_HasAttrString()"): the
+        # signal is in `hit` and raised when the block ends, so nothing is lost by not printing it
+        if not (hit and isinstance(info.exc_value, KeyboardInterrupt)):
+            previous_hook(info)
+
+    sys.unraisablehook = unraisable
     try:
         yield
     except BaseException:
@@ -83,6 +93,7 @@ def guard() -> Iterator[None]:
             raise again() from None
         raise
     finally:
+        sys.unraisablehook = previous_hook
         signal.signal(signal.SIGINT, previous)
         if watch_term:
             signal.signal(signal.SIGTERM, previous_term)

@@ -321,3 +321,33 @@ def test_the_shipped_problem_comments_state_their_numbers():
     stated = float(re.search(r"the minimum time is ([0-9.]+) s", text).group(1))
     _, _, res, _ = solve_problem("min_time_egress")
     assert stated == pytest.approx(res.final_time_s, abs=5e-4)
+
+
+def test_an_interrupt_a_c_call_swallowed_is_not_printed_and_still_raised():
+    """Python 3.13 reports a KeyboardInterrupt that a C-API call swallowed (CasADi's typemaps, in
+    PyObject_HasAttrString) as "Exception ignored in ...", with a traceback, on stderr; inside a guard the
+    signal is remembered and raised when the block ends, so the report is dropped, not the interrupt (in a
+    fresh process: pytest keeps such reports to itself)."""
+    code = """
+import os, signal, sys, time
+from hepsopt import interrupt
+
+class Dying:
+    def __del__(self):
+        raise KeyboardInterrupt  # reported through sys.unraisablehook, as a swallowed one is
+
+before = sys.unraisablehook
+try:
+    with interrupt.guard():
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(2.0)
+        except KeyboardInterrupt:
+            pass  # swallowed, as IPOPT's interface does
+        Dying()
+except KeyboardInterrupt:
+    print("raised", sys.unraisablehook is before)
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0 and r.stdout.strip() == "raised True", r.stderr
+    assert "Exception ignored" not in r.stderr and "Traceback" not in r.stderr, r.stderr
