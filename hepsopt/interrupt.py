@@ -114,11 +114,16 @@ def quiet_solver_warning() -> Iterator[None]:
         return
     try:
         sys.stderr.flush()
-        saved = os.dup(2)
+        capture = tempfile.TemporaryFile()  # no room for it (a full /tmp): the block runs uncaptured
     except (OSError, ValueError, AttributeError):
         yield
         return
-    capture = tempfile.TemporaryFile()
+    try:
+        saved = os.dup(2)
+    except OSError:
+        capture.close()
+        yield
+        return
     os.dup2(capture.fileno(), 2)
     try:
         yield
