@@ -457,11 +457,12 @@ class Powertrain:
         for i in range(t.size - 1):
             dt = float(t[i + 1] - t[i])
             p_el = float(e[i + 1] - e[i]) / dt
-            if self.soc_window and p_el > self._supply_W(dt) * (1 + 1e-9) + 1e-6:
+            supply = self._supply_W(dt)
+            if self.soc_window and p_el > supply * (1 + 1e-9) + 1e-6:
                 raise InfeasibleError(
                     f"egress segment {problem.name}: at t = {t[i] - t[0]:.2f} s of the climb the motor needs "
                     f"{p_el / 1e3:.2f} kW but the battery (SOC {self.soc:.3f}, discharge limit "
-                    f"{veh.battery_discharge_power_kw:g} kW) and the generator give {self._supply_W(dt) / 1e3:.2f} kW")
+                    f"{veh.battery_discharge_power_kw:g} kW) and the generator give {supply / 1e3:.2f} kW")
             self.ledger.egress_shaft_J += p_el * eta * dt
             self.ledger.motor_loss_J += p_el * (1.0 - eta) * dt
             self._electrical(p_el, dt)

@@ -245,6 +245,14 @@ def test_optimal_ems_charge_sustaining_and_infeasible_final_soc():
         solve_optimal_ems(dt, p_motor, veh, soc_final=0.99)
 
 
+def _egress_mission(tmp_path, tail: str):
+    """A mission of the min_time_egress climb (``tail``: its law, or the segments after it), run under the
+    thermostat with the packaged vehicle."""
+    path = tmp_path / "shore.toml"
+    path.write_text('kind = "mission"\n[[segments]]\nkind = "egress"\nproblem = "min_time_egress"\n' + tail)
+    return run_mission(load_mission(str(path)), load_vehicle(), CONSISTENT, "thermostat")
+
+
 def test_egress_segment_draws_the_envelope_runs_energy(tmp_path):
     """An egress in a mission: the battery and generator see exactly the electrical energy and the time of the
     egress problem's full-envelope run (computed here by the egress solver directly), the vehicle leaves at its
@@ -252,11 +260,7 @@ def test_egress_segment_draws_the_envelope_runs_energy(tmp_path):
     from hepsopt.egress import EgressSolver, parameter_vector
     from hepsopt.problems import load_problem
 
-    path = tmp_path / "shore.toml"
-    path.write_text('kind = "mission"\n[[segments]]\nkind = "egress"\nproblem = "min_time_egress"\n'
-                    '[[segments]]\nkind = "idle"\nduration_s = 5.0\n')
-    veh = load_vehicle()
-    pt = run_mission(load_mission(str(path)), veh, CONSISTENT, "thermostat")
+    pt = _egress_mission(tmp_path, '[[segments]]\nkind = "idle"\nduration_s = 5.0\n')
     problem = load_problem("min_time_egress")
     run = EgressSolver(problem, CONSISTENT).envelope(parameter_vector(problem.vehicle(), problem))
     motor = np.asarray(pt.ledger.series["P_motor"])
@@ -366,11 +370,7 @@ def test_an_optimal_egress_segment_draws_the_optimal_climbs_energy(tmp_path):
     from hepsopt.egress import EgressSolver
     from hepsopt.problems import load_problem
 
-    path = tmp_path / "shore.toml"
-    path.write_text('kind = "mission"\n[[segments]]\nkind = "egress"\nproblem = "min_time_egress"\n'
-                    'law = "optimal"\n')
-    veh = load_vehicle()
-    pt = run_mission(load_mission(str(path)), veh, CONSISTENT, "thermostat")
+    pt = _egress_mission(tmp_path, 'law = "optimal"\n')
     problem = load_problem("min_time_egress")
     res = EgressSolver(problem, CONSISTENT).solve(problem.vehicle(), problem, verify=False)
     motor = np.asarray(pt.ledger.series["P_motor"])

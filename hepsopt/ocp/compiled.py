@@ -157,11 +157,11 @@ def _discard(path: Path) -> None:
             pass
 
 
-def _mark_used(path: Path) -> None:
-    """Record a use of the library ``path`` (its checksum file's time: the eviction's order)."""
+def _touch(path: Path) -> None:
+    """Record a use: ``path``'s time is the eviction's order (a library's through its checksum file)."""
     try:
-        os.utime(path.parent / (path.name + CHECK))
-    except OSError:
+        os.utime(path)
+    except OSError:  # read-only: its order stays
         pass
 
 
@@ -185,7 +185,7 @@ def load(name: str, key: str | None) -> ca.Function | None:
     except RuntimeError:  # does not load after all: drop it, it is compiled again
         _discard(path)
         return None
-    _mark_used(path)
+    _touch(path.parent / (path.name + CHECK))
     return function
 
 
@@ -199,15 +199,8 @@ def load_arrays(key: str | None) -> dict[str, np.ndarray] | None:
             arrays = {k: data[k] for k in data.files}
     except Exception:  # noqa: BLE001  (missing, truncated or not an archive: built again)
         return None
-    _mark_file_used(path)
+    _touch(path)
     return arrays
-
-
-def _mark_file_used(path: Path) -> None:
-    try:
-        os.utime(path)
-    except OSError:
-        pass
 
 
 def save_arrays(key: str | None, **arrays: np.ndarray) -> None:
