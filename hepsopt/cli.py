@@ -21,14 +21,21 @@ from .errors import HepsoptError, InputError
 from .outdir import prepare_output_dir, prepare_output_file
 
 
-def _parse_sets(items: list[str]) -> dict[str, float]:
-    out: dict[str, float] = {}
+def _parse_sets(items: list[str]) -> dict[str, float | str]:
+    """``--set NAME=VALUE`` as ``{NAME: VALUE}``: a number, or the choice of a model option (``drivetrain=paper``)."""
+    from .physics.options import CHOICES
+
+    out: dict[str, float | str] = {}
     for item in items:
         name, sep, value = item.partition("=")
+        name, value = name.strip(), value.strip()
         if not sep or not name:
             raise InputError(f"--set expects NAME=VALUE, got '{item}'")
+        if name in CHOICES:
+            out[name] = value
+            continue
         try:
-            out[name.strip()] = float(value)
+            out[name] = float(value)
         except ValueError:
             raise InputError(f"--set {name}: '{value}' is not a number") from None
     return out

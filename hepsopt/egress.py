@@ -43,6 +43,12 @@ from .vehicle import NAMES, Vehicle
 INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Local_Infeasibility")
 
 
+#: the weight (s/J) of the battery energy in the time objective of one motor: it picks, among equal least times, the
+#: one of least energy (a wheel clutch could slip where the wheels are at their grip anyway); 1e-10 s/J changes the
+#: time by about 1e-5 s at most in a 100 kJ egress, far below the collocation tolerance
+TIME_ENERGY_TIE_S_PER_J = 1e-10
+
+
 @dataclass
 class EnvelopeRun:
     """Forward simulation of the full-envelope law through the phases (the paper's policy, traction-limited)."""
@@ -223,6 +229,9 @@ class EgressSolver:
             objective = xf[nx * (n - 1) + 2]
         else:
             objective = ca.sum1(durations)
+            if self.options.drivetrain == "single_motor":
+                # equal least times (a clutch that slips where the wheels are at their grip anyway): the least energy
+                objective = objective + TIME_ENERGY_TIE_S_PER_J * xf[nx * (n - 1) + 2]
         phases = [egress_phases.with_scales(mp.ocp, t, sc)
                   for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
         return MultiphaseOCP(
@@ -420,7 +429,8 @@ class EgressSolver:
             timing["verify_s"] = time.perf_counter() - t2
         iterations = int(timing.pop("iterations"))
         timing["total_s"] = time.perf_counter() - t_start
-        result = SolveResult(status="optimal", objective=res.objective, final_time_s=sol.final_time,
+        objective = sol.final_time if problem.objective == "time" else res.objective  # the time without its tie-break
+        result = SolveResult(status="optimal", objective=objective, final_time_s=sol.final_time,
                              energy_J=float(sol.phases[-1].x[2, -1]), solution=sol, outputs=outputs,
                              verification=verification, passes=passes, timing=timing, iterations=iterations,
                              ipopt_status=res.status,
@@ -536,6 +546,7 @@ class EgressSolver:
             veh = egress_phases.phase_vehicle(mp.name, p)
             size = {"torque": float(np.max(out["T_max"])), "power": float(np.max(out["P_max"])),
                     "prop_speed": veh.max_speed_rad_s, "wheel_speed": veh.max_speed_rad_s,
+                    "clutch": float(np.max(out["T_max"])),
                     "traction": max(float(np.max(out.get("F_traction_max", 0.0))), 1.0),
                     "front_load": veh.weight_N}
             for r, name in enumerate(mp.ocp.path_names):

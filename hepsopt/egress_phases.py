@@ -32,7 +32,7 @@ from . import phases
 from .ocp.multiphase import Phase
 from .physics import propeller, slipway
 from .physics.options import ModelOptions
-from .physics.powertrain import wheel_force_from_torque, wheel_motor_speed
+from .physics.powertrain import DRIVETRAIN_RANGES, wheel_force_from_torque, wheel_motor_speed
 from .physics.smooth import smax, smin
 from .simulate import LAW_STATES, phase_functions, thermal_vehicle
 from .vehicle import NAMES, Vehicle
@@ -40,7 +40,9 @@ from .vehicle import NAMES, Vehicle
 STATES = ("s", "v", "E_batt")
 #: the states of a phase that carries the winding temperature
 THERMAL_STATES = (*STATES, "theta")
-CONTROLS = ("T_wheel", "T_prop")
+#: the motor torques (N*m) to the wheels and to the propeller, and the slip of the wheel clutch (rad/s, motor side:
+#: the motor's speed above the wheels'; ``drivetrain = single_motor`` on the ground, else held at zero)
+CONTROLS = ("T_wheel", "T_prop", "omega_slip")
 #: problem parameters after the vehicle fields in the NLP parameter vector (SI)
 PROBLEM_NAMES = ("slipway_angle_rad", "start_distance_m", "end_distance_m", "start_speed_m_s", "max_time_s")
 PARAMETER_NAMES = (*NAMES, *PROBLEM_NAMES)
@@ -121,23 +123,69 @@ def immersion(phase: str, s: Any, veh: Any, angle: Any, options: ModelOptions, e
     return 0.0
 
 
+#: the smoothing (rev/s) of max(n_motor, n_freewheel) in the propeller's speed on the ground (one motor)
+FREEWHEEL_EPS = 1e-3
+
+
+def ground_propeller_speed(v: Any, omega_motor: Any, veh: Any) -> Any:
+    """The propeller's speed n (rev/s) on the ground with one motor: the motor's (n = omega_motor / (2 pi G_w),
+    its clutch locked) wherever that is faster than the speed at which it freewheels at zero torque
+    (n_0 = v_a / (D J_Q0)), else n_0 (the clutch open; a friction clutch passes torque only from its faster
+    side to its slower one). So the propeller's torque Q(n) >= 0 follows from the motor's speed, and the wheel
+    clutch's slip is what sets it."""
+    n_motor = omega_motor / (2.0 * math.pi * veh.propeller_gear_ratio)
+    n_free = propeller.speed_from_torque(0.0, v, veh)
+    return smax(n_motor, n_free, FREEWHEEL_EPS)
+
+
 def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelOptions,
                eps: float = DEFAULT_EPS) -> dict[str, Any]:
-    """Wheel force, net thrust, shaft power and the motor quantities of the controls (SI)."""
+    """Wheel force, net thrust, shaft power and the motor quantities of the controls (SI).
+
+    ``drivetrain = single_motor``: one rotor at one speed ``omega_motor``, geared to the wheels through a
+    friction clutch and to the propeller through another. Afloat (``water``) the wheel clutch is open and the
+    motor turns with the propeller (control ``T_prop``). On the ground (``transition``, ``land``) the wheels grip
+    and the motor turns at their motor-side speed plus the wheel clutch's slip ``omega_slip`` (0: locked); the
+    propeller's clutch is locked where the motor would drive it and open where it would brake it
+    (:func:`ground_propeller_speed`), so its torque ``T_prop`` follows from the motor's speed (the control
+    ``T_prop`` is held at zero there). ``P_shaft = (T_wheel + T_prop) omega_motor``; the wheel clutch turns
+    ``T_wheel omega_slip`` into heat (``P_clutch_loss``). ``paper``: each torque at its own motor-side speed
+    (``P_shaft = T_wheel omega_wheel + T_prop omega_prop``; not one machine), ``omega_motor`` reported as the
+    wheels' on the ground and the propeller's afloat."""
     s, v = x[0], x[1]
-    t_wheel, t_prop = u[0], u[1]
-    eta = veh.driveline_efficiency
+    t_wheel, t_prop, slip = u[0], u[1], u[2]
+    eta, g_w = veh.driveline_efficiency, veh.propeller_gear_ratio
     omega_w = wheel_motor_speed(v, veh.wheel_gear_ratio, veh.wheel_radius_m)
     f_wheel = wheel_force_from_torque(t_wheel, veh.wheel_gear_ratio, veh.wheel_radius_m, eta)
-    n = propeller.speed_from_torque(eta * veh.propeller_gear_ratio * t_prop, v, veh, TORQUE_EPS)
-    omega_p = 2.0 * math.pi * veh.propeller_gear_ratio * n
+    one_shaft_ground = options.drivetrain == "single_motor" and phase != "water"
+    if one_shaft_ground:
+        omega_m = omega_w + slip
+        n = ground_propeller_speed(v, omega_m, veh)
+        t_prop = propeller.torque_from_speed(n, v, veh) / (eta * g_w)
+    else:
+        n = propeller.speed_from_torque(eta * g_w * t_prop, v, veh, TORQUE_EPS)
+    omega_p = 2.0 * math.pi * g_w * n
     share = immersion(phase, s, veh, angle, options, eps)
     thrust = share * propeller.open_water_thrust(n, v, veh)
     if phase == "water":
         f_wheel = 0.0 * v
-    power = t_wheel * omega_w + t_prop * omega_p
+    if one_shaft_ground:
+        power = (t_wheel + t_prop) * omega_m
+        clutch_loss = t_wheel * slip
+    elif options.drivetrain == "single_motor":
+        omega_m, power, clutch_loss = omega_p, t_prop * omega_p, 0.0 * v
+    else:
+        omega_m = omega_p if phase == "water" else omega_w
+        power = t_wheel * omega_w + t_prop * omega_p
+        clutch_loss = 0.0 * v
     return {"F_wheel": f_wheel, "thrust": thrust, "P_shaft": power, "omega_wheel": omega_w, "omega_prop": omega_p,
-            "n_prop": n, "immersion": share + 0.0 * v, "T_motor": t_wheel + t_prop}
+            "omega_motor": omega_m, "n_prop": n, "immersion": share + 0.0 * v, "T_motor": t_wheel + t_prop,
+            "T_prop": t_prop + 0.0 * v, "P_clutch_loss": clutch_loss}
+
+
+def motor_torque_limit(omega_motor: Any, veh: Any) -> Any:
+    """The motor's torque envelope at its speed (N*m): min(T_max, P_max / omega), the one curve of one rotor."""
+    return smin(veh.max_torque_nm, veh.peak_power_W / smax(omega_motor, 1e-3))
 
 
 @dataclass
@@ -164,18 +212,21 @@ class EgressPhase:
     states: tuple[str, ...] = STATES
 
 
-def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any) -> Any:  # noqa: N803
-    """Largest propeller torque (motor side, N*m) within a torque and a power budget and the top speed."""
+def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any, n_max: Any = None) -> Any:  # noqa: N803
+    """Largest propeller torque (motor side, N*m) within a torque and a power budget and the top speed (or the
+    propeller speed ``n_max``, rev/s: the motor's, through a clutch)."""
     eta, g_w = veh.driveline_efficiency, veh.propeller_gear_ratio
     n_torque = propeller.speed_from_torque(eta * g_w * torque_nm, v, veh)
     n_power = propeller.speed_from_power(eta * power_W, v, veh)
-    n_max = veh.max_speed_rad_s / (2.0 * math.pi * g_w)
+    if n_max is None:
+        n_max = veh.max_speed_rad_s / (2.0 * math.pi * g_w)
     n = smin(smin(n_torque, n_power), n_max)
     return smax(propeller.torque_from_speed(n, v, veh) / (eta * g_w), 0.0)
 
 
 def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: float) -> Any:
-    """The full-envelope law: the torque split (wheels first or propeller first) of the larger push."""
+    """The full-envelope law: the torque split (wheels first or propeller first) of the larger push, and (one
+    motor) the wheel clutch's slip that lets the motor turn the propeller faster than the wheels."""
     veh, angle, _ = split_parameters(p)
     if x.numel() > len(STATES):
         veh = thermal_vehicle(veh, x[3], options)  # the peak the controller allows at this winding temperature
@@ -184,13 +235,16 @@ def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: fl
     t_max, p_max = veh.max_torque_nm, veh.peak_power_W
     omega_w = wheel_motor_speed(smax(v, 1e-3), veh.wheel_gear_ratio, veh.wheel_radius_m)
     if phase == "water":
-        return ca.vertcat(0.0, _prop_envelope(v, veh, t_max, p_max))
-    t_cap = smin(t_max, p_max / omega_w)
+        return ca.vertcat(0.0, _prop_envelope(v, veh, t_max, p_max), 0.0)
+    t_grip = 1e9 * t_max
     if options.traction_limit == "on":
         f = _simulated(phase, x, ca.vertcat(0.0, 0.0, 0.0), p, options, eps)
-        t_cap = smax(smin(t_cap, f["F_traction_max"] * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio)), 0.0)
+        t_grip = smax(f["F_traction_max"] * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio), 0.0)
+    t_cap = smin(smin(t_max, p_max / omega_w), t_grip)
     if phase == "land":
-        return ca.vertcat(t_cap, 0.0)
+        return ca.vertcat(t_cap, 0.0, 0.0)
+    if options.drivetrain == "single_motor":
+        return _single_motor_split(phase, x, veh, angle, options, eps, omega_w, t_grip)
     wheels_first = ca.vertcat(t_cap, _prop_envelope(v, veh, smax(t_max - t_cap, 0.0),
                                                     smax(p_max - t_cap * omega_w, 0.0)))
     t_prop = _prop_envelope(v, veh, t_max, p_max)
@@ -199,11 +253,40 @@ def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: fl
     prop_first = ca.vertcat(smin(t_cap, smin(t_max - t_prop, smax(p_max - p_prop, 0.0) / omega_w)), t_prop)
 
     def push(u: Any) -> Any:
-        pr = propulsion(phase, x, u, veh, angle, options, eps)
+        pr = propulsion(phase, x, ca.vertcat(u, 0.0), veh, angle, options, eps)
         return pr["F_wheel"] + pr["thrust"]
-    share = propulsion(phase, x, wheels_first, veh, angle, options, eps)["immersion"]
+    share = propulsion(phase, x, ca.vertcat(wheels_first, 0.0), veh, angle, options, eps)["immersion"]
     best = ca.if_else(push(prop_first) > push(wheels_first), prop_first, wheels_first)
-    return ca.if_else(share > 1e-9, best, ca.vertcat(t_cap, 0.0))
+    return ca.vertcat(ca.if_else(share > 1e-9, best, ca.vertcat(t_cap, 0.0)), 0.0)
+
+
+#: the shares of the way from the wheels' motor-side speed to the propeller's fastest (its speed at the whole
+#: envelope) at which the one-motor envelope law tries a slipping wheel clutch (0: locked)
+SLIP_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
+
+
+def _single_motor_split(phase: str, x: Any, veh: Any, angle: Any, options: ModelOptions, eps: float, omega_w: Any,
+                        t_grip: Any) -> Any:
+    """The envelope law of one motor on the slipway: the largest push of a few motor speeds between the wheels'
+    own (the wheel clutch locked) and the propeller's fastest (:data:`SLIP_SHARES`); at each the propeller takes
+    what it absorbs at that speed and the wheels the rest of the one envelope, at most ``t_grip`` (the traction
+    limit)."""
+    v = x[1]
+    g_w, eta = veh.propeller_gear_ratio, veh.driveline_efficiency
+    t_full = _prop_envelope(v, veh, veh.max_torque_nm, veh.peak_power_W)
+    omega_full = 2.0 * math.pi * g_w * propeller.speed_from_torque(eta * g_w * t_full, v, veh)
+    best = None
+    for share in SLIP_SHARES:
+        omega_m = smax(omega_w + share * (omega_full - omega_w), omega_w)
+        t_prop = propeller.torque_from_speed(ground_propeller_speed(v, omega_m, veh), v, veh) / (eta * g_w)
+        t_w = smax(smin(t_grip, motor_torque_limit(omega_m, veh) - t_prop), 0.0)
+        u = ca.vertcat(t_w, 0.0, omega_m - omega_w)
+        if best is None:
+            best = u
+            continue
+        pr, pb = (propulsion(phase, x, c, veh, angle, options, eps) for c in (u, best))
+        best = ca.if_else(pr["F_wheel"] + pr["thrust"] > pb["F_wheel"] + pb["thrust"], u, best)
+    return best
 
 
 def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, eps: float) -> dict[str, Any]:
@@ -233,19 +316,28 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     g: list[tuple[str, Any, float]] = [("torque", (prop["T_motor"] - t_max) / _TORQUE, -np.inf),
                                        ("power", (prop["P_shaft"] - p_max) / _POWER, -np.inf)]
     prop_on_land = options.propeller_immersion == "stern_draft"
-    if phase != "land" or prop_on_land:
+    one_shaft = options.drivetrain == "single_motor"
+    prop_driven = phase != "land" or prop_on_land
+    if prop_driven and (phase == "water" or not one_shaft):
         g.append(("prop_speed", (prop["omega_prop"] - w_max) / _SPEED, -np.inf))
+
     if phase != "water":
-        g.append(("wheel_speed", (prop["omega_wheel"] - w_max) / _SPEED, -np.inf))
+        g.append(("wheel_speed", (prop["omega_motor"] - w_max) / _SPEED, -np.inf))
         if options.traction_limit == "on":
             g.append(("traction", (prop["F_wheel"] - forces["F_traction_max"]) / _FORCE, -np.inf))
         g.append(("front_load", -forces["N_front"] / _FORCE, -np.inf))
     path = ca.Function(f"{phase}_path", [x, u, p], [ca.vertcat(*[e for _, e, _ in g])])
     names = [k for k in forces if k != "xdot"]
-    extra = {"T_wheel": u[0], "T_prop": u[1], **{k: prop[k] for k in ("T_motor", "omega_wheel", "omega_prop",
-                                                                     "n_prop", "immersion")},
-             "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"], "T_max": t_max, "P_max": p_max,
+    extra = {"T_wheel": u[0], "omega_slip": u[2],
+             **{k: prop[k] for k in ("T_prop", "T_motor", "omega_motor", "omega_wheel", "omega_prop", "n_prop",
+                                     "immersion", "P_clutch_loss")},
+             "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"],
+             "T_max": motor_torque_limit(prop["omega_motor"], veh) if one_shaft else t_max, "P_max": p_max,
              "P_batt": smax(prop["P_shaft"], 0.0, eps) / veh.motor_efficiency}
+    if phase != "water" and not one_shaft and prop_driven:
+        # the paper's two speeds: where the propeller takes torque, its motor-side speed over the wheels'
+        ratio = prop["omega_prop"] / smax(prop["omega_motor"], 1e-3)
+        extra[DRIVETRAIN_RANGES[0].output_name] = ca.if_else(u[1] > 1e-3, ratio, 0.0)
     if phase != "water":
         # floored at 10 N: at the toe the wheels carry (almost) nothing and the ratio means nothing
         extra["traction_use"] = prop["F_wheel"] / smax(forces["F_traction_max"], 10.0)
@@ -256,13 +348,16 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     policy = ca.Function(f"{phase}_policy", [x, p], [_envelope_torques(phase, x, p, options, eps)])
     to_sim = ca.Function(f"{phase}_to_simulator", [x, u, p], [u_sim])
     inf = np.inf
-    u_ub = np.array([0.0 if phase == "water" else inf, 0.0 if phase == "land" and not prop_on_land else inf])
+    slips = one_shaft and phase != "water" and prop_driven  # the wheel clutch slips only to turn the propeller
+    u_ub = np.array([0.0 if phase == "water" else inf,
+                     0.0 if (phase == "land" and not prop_on_land) or (one_shaft and phase != "water") else inf,
+                     inf if slips else 0.0])
     ocp_phase = Phase(
         name=phase, state_names=states, control_names=CONTROLS, dynamics=dynamics,
         state_lb=np.array([-inf, 0.0, 0.0, 0.0][:len(states)]),
         state_ub=np.array([inf, inf, inf, 1.0][:len(states)]),
-        control_lb=np.zeros(2), control_ub=u_ub,
-        state_scale=np.array([10.0, 2.0, 1.0e4, 1.0][:len(states)]), control_scale=np.array([50.0, 20.0]),
+        control_lb=np.zeros(3), control_ub=u_ub,
+        state_scale=np.array([10.0, 2.0, 1.0e4, 1.0][:len(states)]), control_scale=np.array([50.0, 20.0, 100.0]),
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
     envelope_law = ca.Function(f"{phase}_envelope_law", [x, p], [to_sim(x, policy(x, p), p)])

@@ -148,14 +148,18 @@ def _each(outputs: list[dict], phase_names: tuple[str, ...]):  # noqa: ANN202
 
 
 def _motor_speed(phase: str, o: dict) -> np.ndarray:
-    """The motor speed (rad/s) of a phase: through the propeller's path in the water, the wheels' ashore."""
+    """The motor speed (rad/s) of a phase: ``omega_motor`` (the one shaft's; with the paper's drivetrain the
+    propeller's path in the water, the wheels' ashore)."""
+    if "omega_motor" in o:
+        return o["omega_motor"]
     return o["omega_prop"] if phase == "water" else o["omega_wheel"]
 
 
 def motor_envelope(outputs: list[dict], phase_names: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
     """The motor's envelope min(T_max, P_max/w) as (rpm, N*m), over every motor speed the solution
     reaches (the propeller's in the water, the wheels' on land) and 15 % beyond."""
-    t_max, p_max = float(outputs[0]["T_max"][0]), float(outputs[0]["P_max"][0])
+    t_max = max(float(np.max(o["T_max"])) for o in outputs)  # the envelope's flat part
+    p_max = float(outputs[0]["P_max"][0])
     w_top = max(float(np.max(_motor_speed(name, o))) for name, o, _ in _each(outputs, phase_names))
     w = np.linspace(1.0, w_top * 1.15 + 50.0, 300)
     return w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w)

@@ -92,20 +92,27 @@ class Problem:
         opts = model_options(model or self.model)
         return opts.replace(**self.model_overrides) if self.model_overrides else opts
 
-    def with_values(self, values: dict[str, float]) -> Problem:
-        """A copy with problem parameters or vehicle fields changed (validated), by TOML name."""
+    def with_values(self, values: dict[str, float | str]) -> Problem:
+        """A copy with problem parameters, vehicle fields or model options changed (validated), by TOML name."""
         params = dict(self.parameters)
         overrides = dict(self.vehicle_overrides)
+        model_over = dict(self.model_overrides)
         for name, value in values.items():
-            if name in PROBLEM_FIELDS:
+            if name in CHOICES:
+                allowed = CHOICES[name][0]
+                if value not in allowed:
+                    raise InputError(f"--set {name} = {value!r}: allowed {', '.join(allowed)}")
+                model_over[name] = str(value)
+            elif name in PROBLEM_FIELDS:
                 params[name] = check_problem_value(name, value, "--set")
             elif name in FIELDS:
                 overrides[name] = check_value(name, value, "--set")
             else:
                 raise InputError(f"--set {name}: unknown parameter (allowed: a vehicle field, see "
                                  f"`hepsopt list`, or {', '.join(PROBLEM_FIELDS)})")
-        out = replace(self, parameters=params, vehicle_overrides=overrides)
+        out = replace(self, parameters=params, vehicle_overrides=overrides, model_overrides=model_over)
         out.check()
+        out.options()  # the options together (a choice that needs another)
         return out
 
     def check(self) -> None:

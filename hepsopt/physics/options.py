@@ -70,6 +70,10 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                     "the slipway starts on the wedge (paper) or with the first contact: front wheels on the ramp, "
                     "the hull trimming from level to theta, one resistance model for the floating and the "
                     "grounded hull (continuous at the toe)"),
+    "drivetrain": (("paper", "single_motor"),
+                   "the paper's two torques summed at two speeds (wheels and propeller each at its own motor-side "
+                   "speed: not one machine) or one motor, one shaft speed: the wheels geared to it wherever they "
+                   "grip, the propeller through a slipping clutch (docs/drivetrain.md)"),
 }
 #: options that take a free value rather than one of a list: name -> description
 FREE: dict[str, str] = {"resistance_table": "CSV of speed_m_s (or speed_kmh) and resistance_N at the design "
@@ -102,6 +106,7 @@ class ModelOptions:
     buoyancy_centre: str = "centroid"
     propeller_immersion: str = "stern_draft"
     toe_contact: str = "first_contact"
+    drivetrain: str = "single_motor"
     resistance_table: str = ""
 
     def __post_init__(self) -> None:
@@ -135,7 +140,7 @@ PAPER = ModelOptions(
     transition_traction="power_hyperbola", gradeability_traction="power_hyperbola", traction_limit="off",
     water_resistance="holtrop_mennen", holtrop_version="1984", wedge_volume="paper", buoyancy_centre="cg",
     propeller_immersion="afloat_full", toe_contact="none", motor_thermal="unlimited",
-    motor_losses="constant",
+    motor_losses="constant", drivetrain="paper",
 )
 PRINTED = PAPER.replace(transition_rolling="printed", eq23_angle="printed", wetted_surface_beam="printed",
                         propeller_thrust="printed")

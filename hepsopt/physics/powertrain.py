@@ -8,6 +8,15 @@ from __future__ import annotations
 from typing import Any
 
 from .smooth import smax, smin
+from .validity import Range
+
+#: The paper's drivetrain (``drivetrain = paper``) sums a wheel torque and a propeller torque that turn at two
+#: speeds; one rotor has one speed, so wherever the propeller takes torque faster than the wheels' motor-side
+#: speed the result is not one machine's.
+DRIVETRAIN_RANGES: tuple[Range, ...] = (
+    Range("one_machine", "omega_prop/omega_motor", 0.0, 1.0, "one rotor, one speed: the propeller driven through "
+          "a clutch turns at most at the motor's speed (drivetrain = paper sums torques at two speeds)"),
+)
 
 
 def wheel_motor_speed(speed: Any, gear_ratio: Any, wheel_radius_m: Any) -> Any:
