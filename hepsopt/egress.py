@@ -35,7 +35,7 @@ from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
 from .physics import slipway, thermal, validity
 from .physics.options import ModelOptions
-from .physics.powertrain import wheel_force_from_torque
+from .physics.powertrain import effective_vehicle, wheel_force_from_torque
 from .problems import Problem
 from .simulate import ControlLaw, Trajectory, simulate
 from .vehicle import NAMES, Vehicle
@@ -280,7 +280,7 @@ class EgressSolver:
         u = np.asarray(mp.policy(x, p)).ravel()
         y = dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)).ravel(), strict=True))
         resist = y.get("F_i", 0.0) + y.get("F_f", 0.0) + y.get("R", 0.0)
-        veh = Vehicle.from_vector(p[:len(NAMES)])
+        veh = effective_vehicle(Vehicle.from_vector(p[:len(NAMES)]), self.options)
         torque_cap = wheel_force_from_torque(veh.max_torque_nm, veh.wheel_gear_ratio, veh.wheel_radius_m,
                                              veh.driveline_efficiency)
         adhesion = y.get("F_traction_max", math.inf) if self.options.traction_limit == "on" else math.inf

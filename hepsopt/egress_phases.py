@@ -32,7 +32,7 @@ from . import phases
 from .ocp.multiphase import Phase
 from .physics import propeller, slipway
 from .physics.options import ModelOptions
-from .physics.powertrain import DRIVETRAIN_RANGES, wheel_force_from_torque, wheel_motor_speed
+from .physics.powertrain import DRIVETRAIN_RANGES, effective_vehicle, wheel_force_from_torque, wheel_motor_speed
 from .physics.smooth import smax, smin
 from .simulate import LAW_STATES, phase_functions, thermal_vehicle
 from .vehicle import NAMES, Vehicle
@@ -60,9 +60,12 @@ _RC = NAMES.index("rolling_coefficient")
 _SRC = NAMES.index("slipway_rolling_coefficient")
 
 
-def split_parameters(p: Any) -> tuple[Vehicle, Any, dict[str, Any]]:
-    """(vehicle, slipway angle rad, problem parameters) of an NLP parameter vector."""
+def split_parameters(p: Any, options: ModelOptions | None = None) -> tuple[Vehicle, Any, dict[str, Any]]:
+    """(vehicle, slipway angle rad, problem parameters) of an NLP parameter vector; with ``options``, the vehicle
+    as the model sees it (:func:`hepsopt.physics.powertrain.effective_vehicle`)."""
     veh = Vehicle.from_vector(p)
+    if options is not None:
+        veh = effective_vehicle(veh, options)
     prob = {n: p[N_VEHICLE + i] for i, n in enumerate(PROBLEM_NAMES)}
     return veh, prob["slipway_angle_rad"], prob
 
@@ -227,7 +230,7 @@ def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any, n_max: Any = 
 def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: float) -> Any:
     """The full-envelope law: the torque split (wheels first or propeller first) of the larger push, and (one
     motor) the wheel clutch's slip that lets the motor turn the propeller faster than the wheels."""
-    veh, angle, _ = split_parameters(p)
+    veh, angle, _ = split_parameters(p, options)
     if x.numel() > len(STATES):
         veh = thermal_vehicle(veh, x[3], options)  # the peak the controller allows at this winding temperature
     v = x[1]
@@ -307,7 +310,7 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     x = ca.SX.sym("x", len(states))
     u = ca.SX.sym("u", len(CONTROLS))
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
-    veh, angle, _ = split_parameters(p)
+    veh, angle, _ = split_parameters(p, options)
     prop = propulsion(phase, x, u, veh, angle, options, eps)
     u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"])
     forces = _simulated(phase, x, u_sim, p, options, eps)

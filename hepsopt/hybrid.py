@@ -38,7 +38,7 @@ from . import phases
 from .errors import InfeasibleError, InputError
 from .physics import battery, generator, motor, powertrain, propeller
 from .physics.options import ModelOptions
-from .physics.powertrain import envelope_wheel_force
+from .physics.powertrain import effective_vehicle, envelope_wheel_force
 from .vehicle import Vehicle
 
 EMS = ("thermostat", "follower", "optimal")
@@ -148,7 +148,7 @@ class Powertrain:
         no fuel is burnt)."""
         if ems not in RULES:
             raise InputError(f"--ems {ems}: allowed {', '.join(EMS)}")
-        self.veh, self.options, self.ems = vehicle, options, ems
+        self.veh, self.options, self.ems = effective_vehicle(vehicle, options), options, ems
         self.schedule = None if schedule is None else np.asarray(schedule, float)
         self.soc_window = soc_window and not demand_only
         self.demand_only = demand_only

@@ -24,6 +24,7 @@ from .errors import InputError
 from .ocp import compiled
 from .physics import thermal, validity
 from .physics.options import ModelOptions
+from .physics.powertrain import effective_vehicle
 from .physics.smooth import smax
 from .vehicle import NAMES, Vehicle
 
@@ -123,7 +124,7 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
     x = ca.SX.sym("x", len(STATE_NAMES))
     u = ca.SX.sym("u", len(CONTROL_NAMES))
     p = ca.SX.sym("p", len(NAMES) + 1)
-    veh = Vehicle.from_vector(p)
+    veh = effective_vehicle(Vehicle.from_vector(p), options)
     angle = p[len(NAMES)]
     out = _forces(phase, x[0], x[1], u, veh, angle, options, eps)
     names = tuple(sorted(k for k, val in out.items() if not isinstance(val, str)))

@@ -35,6 +35,7 @@ from .ocp import linear_solver
 from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario
 from .ocp.solution import Solution
 from .physics import thermal
+from .physics.powertrain import effective_vehicle
 from .simulate import simulate
 from .sizing_spec import LOW_GEAR, Requirement, SizingSpec
 from .vehicle import FIELDS, NAMES, Vehicle, load_vehicle
@@ -175,7 +176,7 @@ class Sizer:
     def vehicle(self, z: np.ndarray, req: Requirement | None = None) -> Vehicle:
         """The numeric vehicle of a requirement (or the road vehicle) at design ``z``."""
         values = [float(v) for v in self.vehicle_vector(np.asarray(z, float), req)]
-        return Vehicle.from_vector(values)
+        return effective_vehicle(Vehicle.from_vector(values), self.options)
 
     def parameter_function(self, req: Requirement) -> ca.Function:
         """``p(z, q)``: the egress NLP's parameter vector of a transient requirement at design ``z``, from
@@ -195,7 +196,7 @@ class Sizer:
 
     def steady_rows(self, z: Any, req: Requirement) -> list[tuple[str, Any, float]]:
         """The rows ``(label, expression >= 0 when met, scale)`` of a steady-state requirement at ``z``."""
-        veh = Vehicle.from_vector(self.vehicle_vector(z, req))
+        veh = effective_vehicle(Vehicle.from_vector(self.vehicle_vector(z, req)), self.options)
         powered = self._powered(veh, req)
         opts, eps = self.options, self.eps
         v_req = req.values.get("min_speed_kmh", req.values.get("speed_kmh", req.values.get("to_speed_kmh", 0.0)))

@@ -134,9 +134,19 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
          "motor-to-wheel reduction G_l"),
         ("wheel_radius_m", "driveline", "m", 0.15, 0.8, "assumed: 14-15 inch wheel", "dynamic wheel radius r"),
         ("driveline_efficiency", "driveline", "-", 0.5, 1.0, "calibrated (Tables 2-6: wheel power of the transition)",
-         "shaft-to-wheel (and shaft-to-propeller) efficiency n_t"),
+         "shaft-to-wheel (and shaft-to-propeller) efficiency n_t the paper's tables need (driveline_losses = "
+         "fitted, paper mode; 0.9995 is a fit, not a gear train)"),
         ("propeller_gear_ratio", "driveline", "-", 0.2, 10.0, "calibrated (water acceleration)",
          "motor-to-propeller reduction G_w"),
+        ("gear_mesh_efficiency", "driveline", "-", 0.9, 1.0,
+         "assumed: one spur or helical gear stage with its bearings and oil churning, 0.97-0.98 (the loss parts of "
+         "ISO/TR 14179-1; 95-98 % per stage is the usual range)",
+         "efficiency of one gear mesh (driveline_losses = meshes)"),
+        ("driveline_gear_meshes", "driveline", "-", 0.0, 6.0,
+         "assumed: the wheels' single reduction and the differential's crown wheel; the propeller's power take-off "
+         "stage and its angle drive to the stern shaft (two each)",
+         "gear meshes between the motor and the wheels, and between the motor and the propeller "
+         "(driveline_losses = meshes: efficiency gear_mesh_efficiency ** meshes)"),
         # --- tyre ------------------------------------------------------------------------------
         ("friction", "tyre", "-", 0.05, 1.5, "assumed: wet concrete slipway",
          "tyre-ground adhesion coefficient mu"),

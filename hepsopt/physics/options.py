@@ -70,6 +70,9 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                     "the slipway starts on the wedge (paper) or with the first contact: front wheels on the ramp, "
                     "the hull trimming from level to theta, one resistance model for the floating and the "
                     "grounded hull (continuous at the toe)"),
+    "driveline_losses": (("fitted", "meshes"),
+                         "driveline efficiency: the paper's fit (driveline_efficiency, 0.9995: what Tables 2-6 need) "
+                         "or gear parts, gear_mesh_efficiency ** driveline_gear_meshes (0.975^2 = 0.951)"),
     "drivetrain": (("paper", "single_motor"),
                    "the paper's two torques summed at two speeds (wheels and propeller each at its own motor-side "
                    "speed: not one machine) or one motor, one shaft speed: the wheels geared to it wherever they "
@@ -107,6 +110,7 @@ class ModelOptions:
     propeller_immersion: str = "stern_draft"
     toe_contact: str = "first_contact"
     drivetrain: str = "single_motor"
+    driveline_losses: str = "meshes"
     resistance_table: str = ""
 
     def __post_init__(self) -> None:
@@ -140,7 +144,7 @@ PAPER = ModelOptions(
     transition_traction="power_hyperbola", gradeability_traction="power_hyperbola", traction_limit="off",
     water_resistance="holtrop_mennen", holtrop_version="1984", wedge_volume="paper", buoyancy_centre="cg",
     propeller_immersion="afloat_full", toe_contact="none", motor_thermal="unlimited",
-    motor_losses="constant", drivetrain="paper",
+    motor_losses="constant", drivetrain="paper", driveline_losses="fitted",
 )
 PRINTED = PAPER.replace(transition_rolling="printed", eq23_angle="printed", wetted_surface_beam="printed",
                         propeller_thrust="printed")

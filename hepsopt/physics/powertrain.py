@@ -5,6 +5,7 @@ Floats or CasADi symbols; SI units (N*m, rad/s, W, N, m/s).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from .smooth import smax, smin
@@ -17,6 +18,23 @@ DRIVETRAIN_RANGES: tuple[Range, ...] = (
     Range("one_machine", "omega_prop/omega_motor", 0.0, 1.0, "one rotor, one speed: the propeller driven through "
           "a clutch turns at most at the motor's speed (drivetrain = paper sums torques at two speeds)"),
 )
+
+
+def driveline_efficiency(vehicle: Any, losses: str) -> Any:
+    """The motor-to-wheel (and motor-to-propeller) efficiency (-): ``fitted``, the vehicle's
+    ``driveline_efficiency`` (the paper's calibrated 0.9995); ``meshes``, ``gear_mesh_efficiency **
+    driveline_gear_meshes`` (gears as parts: 0.975 a stage, two stages each way)."""
+    if losses == "fitted":
+        return vehicle.driveline_efficiency
+    return vehicle.gear_mesh_efficiency ** vehicle.driveline_gear_meshes
+
+
+def effective_vehicle(vehicle: Any, options: Any) -> Any:
+    """The vehicle as a model with ``options`` sees it: its ``driveline_efficiency`` that of
+    :func:`driveline_efficiency` under ``options.driveline_losses`` (idempotent; floats or CasADi symbols)."""
+    if options.driveline_losses == "fitted":
+        return vehicle
+    return dataclasses.replace(vehicle, driveline_efficiency=driveline_efficiency(vehicle, options.driveline_losses))
 
 
 def wheel_motor_speed(speed: Any, gear_ratio: Any, wheel_radius_m: Any) -> Any:
