@@ -34,8 +34,9 @@ from .ocp.refine import (
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
 from .physics import slipway, thermal, validity
+from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import effective_vehicle, wheel_force_from_torque
+from .physics.powertrain import wheel_force_from_torque
 from .problems import Problem
 from .simulate import ControlLaw, Trajectory, simulate
 from .vehicle import NAMES, Vehicle

@@ -31,8 +31,9 @@ import numpy as np
 from . import phases
 from .ocp.multiphase import Phase
 from .physics import propeller, slipway
+from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import DRIVETRAIN_RANGES, effective_vehicle, wheel_force_from_torque, wheel_motor_speed
+from .physics.powertrain import DRIVETRAIN_RANGES, wheel_force_from_torque, wheel_motor_speed
 from .physics.smooth import smax, smin
 from .simulate import LAW_STATES, phase_functions, thermal_vehicle
 from .vehicle import NAMES, Vehicle

@@ -37,8 +37,9 @@ from scipy.optimize import brentq
 from . import phases
 from .errors import InfeasibleError, InputError
 from .physics import battery, generator, motor, powertrain, propeller
+from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import effective_vehicle, envelope_wheel_force
+from .physics.powertrain import envelope_wheel_force
 from .vehicle import Vehicle
 
 EMS = ("thermostat", "follower", "optimal")

@@ -23,8 +23,8 @@ from . import integrate, phases
 from .errors import InputError
 from .ocp import compiled
 from .physics import thermal, validity
+from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import effective_vehicle
 from .physics.smooth import smax
 from .vehicle import NAMES, Vehicle
 

@@ -35,7 +35,7 @@ from .ocp import linear_solver
 from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario
 from .ocp.solution import Solution
 from .physics import thermal
-from .physics.powertrain import effective_vehicle
+from .physics.model_vehicle import effective_vehicle
 from .simulate import simulate
 from .sizing_spec import LOW_GEAR, Requirement, SizingSpec
 from .vehicle import FIELDS, NAMES, Vehicle, load_vehicle

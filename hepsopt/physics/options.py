@@ -73,6 +73,10 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
     "driveline_losses": (("fitted", "meshes"),
                          "driveline efficiency: the paper's fit (driveline_efficiency, 0.9995: what Tables 2-6 need) "
                          "or gear parts, gear_mesh_efficiency ** driveline_gear_meshes (0.975^2 = 0.951)"),
+    "water": (("paper", "fresh", "sea"),
+              "density and viscosity of the water: the paper's (1025 kg/m3 of sea water with fresh water's "
+              "1.139e-6 m2/s, the vehicle fields) or ITTC 2011 at 15 C, fresh (999.1 kg/m3, 1.1386e-6 m2/s) or "
+              "sea (1026.0 kg/m3, 1.1892e-6 m2/s)"),
     "drivetrain": (("paper", "single_motor"),
                    "the paper's two torques summed at two speeds (wheels and propeller each at its own motor-side "
                    "speed: not one machine) or one motor, one shaft speed: the wheels geared to it wherever they "
@@ -111,6 +115,7 @@ class ModelOptions:
     toe_contact: str = "first_contact"
     drivetrain: str = "single_motor"
     driveline_losses: str = "meshes"
+    water: str = "sea"
     resistance_table: str = ""
 
     def __post_init__(self) -> None:
@@ -145,6 +150,7 @@ PAPER = ModelOptions(
     water_resistance="holtrop_mennen", holtrop_version="1984", wedge_volume="paper", buoyancy_centre="cg",
     propeller_immersion="afloat_full", toe_contact="none", motor_thermal="unlimited",
     motor_losses="constant", drivetrain="paper", driveline_losses="fitted",
+    water="paper",
 )
 PRINTED = PAPER.replace(transition_rolling="printed", eq23_angle="printed", wetted_surface_beam="printed",
                         propeller_thrust="printed")

@@ -5,7 +5,6 @@ Floats or CasADi symbols; SI units (N*m, rad/s, W, N, m/s).
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 from .smooth import smax, smin
@@ -27,14 +26,6 @@ def driveline_efficiency(vehicle: Any, losses: str) -> Any:
     if losses == "fitted":
         return vehicle.driveline_efficiency
     return vehicle.gear_mesh_efficiency ** vehicle.driveline_gear_meshes
-
-
-def effective_vehicle(vehicle: Any, options: Any) -> Any:
-    """The vehicle as a model with ``options`` sees it: its ``driveline_efficiency`` that of
-    :func:`driveline_efficiency` under ``options.driveline_losses`` (idempotent; floats or CasADi symbols)."""
-    if options.driveline_losses == "fitted":
-        return vehicle
-    return dataclasses.replace(vehicle, driveline_efficiency=driveline_efficiency(vehicle, options.driveline_losses))
 
 
 def wheel_motor_speed(speed: Any, gear_ratio: Any, wheel_radius_m: Any) -> Any:
