@@ -128,6 +128,18 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
         f_f = land.rolling_resistance(on_wheels, vehicle.slipway_rolling_coefficient, slipway_angle_rad)
     grade_angle = eq23 if options.transition_rolling != "consistent" else slipway_angle_rad
     f_i = land.grade_resistance(weight - buoy, grade_angle)
+    extra: dict[str, Any] = {}
+    if options.toe_contact == "first_contact":
+        # gravity and buoyancy by their virtual work: the weight at the CG, the buoyancy at its centre, each times
+        # the rise rate of its point of the pitching body (the weight's force is the derivative of m g z_CG(s));
+        # from the toe on both rise at sin(theta) and this is (W - B) sin(theta) again
+        x_g, z_g = slipway.cg_body_position(vehicle)
+        x_b, z_b = slipway.buoyancy_body_position(s, d, slipway_angle_rad, vehicle, at_toe, options)
+        rate_g = slipway.body_point_rise_rate(s, x_g, z_g, slipway_angle_rad, vehicle, at_toe, options)
+        rate_b = slipway.body_point_rise_rate(s, x_b, z_b, slipway_angle_rad, vehicle, at_toe, options)
+        f_i = weight * rate_g - buoy * rate_b
+        extra = {"z_CG": slipway.body_point_height(s, x_g, z_g, slipway_angle_rad, vehicle, at_toe, options),
+                 "F_i_weight": weight * rate_g, "trim": slipway.trim(s, slipway_angle_rad, at_toe, options)}
     n_f, n_r = slipway.axle_loads(weight, buoy, d, slipway_angle_rad, vehicle, options, eps)
     if options.toe_contact == "first_contact":
         # the pitch-up: the front wheels on the ramp carry what the buoyancy does not; the rear floats
@@ -152,6 +164,7 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
            "P_req": (f_c + hydro["R"]) * v, "P_wheel": wheel_force * v,
            "P_dissipated": (f_f + r_parts) * v, "P_grade": f_i * v}
     out.update(hydro)
+    out.update(extra)
     out.update(slipway.validity_quantities(s, slipway_angle_rad, vehicle, options, d_max))
     if options.propeller_immersion == "stern_draft":
         out.update(_propeller_validity(v, thrust, propeller.immersion_fraction(depth, vehicle), vehicle, options))

@@ -16,7 +16,8 @@ beam B_wl(d) = B + 2 (d - d_TK) tan(beta). Model options (:mod:`hepsopt.physics.
   front wheels meet the ramp while the hull floats level (s = -s_p, the water phase's end), and over the
   pitch-up -s_p < s < 0 the front wheels climb while the rear floats (no load on the driven axle) and
   the hull trims from level to theta. The immersed geometry (stern draft, volume, waterline length,
-  wetted area, sections) passes from the floating hull's to the toe wedge's by a C1 smoothstep in s, and
+  wetted area, sections) and the trim pass from the floating hull's to the toe wedge's by a C2 smoothstep in s
+  (so the grade force, which follows the trim's rate, is C1 where the pitch-up meets the water and the wedge), and
   the hydrodynamics are the water phase's resistance model on that immersed hull, so draft, buoyancy,
   every resistance term and the propeller's immersion are continuous where the phases meet.
 
@@ -209,11 +210,12 @@ def draft(distance_m: Any, draft_at_toe_m: Any, slipway_angle_rad: Any, eps: flo
 
 
 def _smoothstep(w: Any) -> Any:
-    return w * w * (3.0 - 2.0 * w)
+    """The C2 smoothstep 10 w^3 - 15 w^4 + 6 w^5 (0 and 1 with zero first and second derivatives at the ends)."""
+    return w**3 * (10.0 + w * (6.0 * w - 15.0))
 
 
 def pitch_up_weight(distance_m: Any, at_toe: Toe, options: ModelOptions) -> Any:
-    """Share (0 to 1, C1 smoothstep) of the way from the floating hull to the toe wedge at ``distance_m`` (m).
+    """Share (0 to 1, C2 smoothstep) of the way from the floating hull to the toe wedge at ``distance_m`` (m).
 
     1 at and after the toe (s >= 0), 0 at first contact s = -s_p and before.
     """
@@ -222,6 +224,69 @@ def pitch_up_weight(distance_m: Any, at_toe: Toe, options: ModelOptions) -> Any:
     s_p = smax(at_toe.pitch_up_m, 1e-3)
     w = (distance_m + s_p) / s_p
     return select(w >= 1.0, 1.0 + 0.0 * w, select(w <= 0.0, 0.0 * w, _smoothstep(w)))
+
+
+def _pitch_up_weight_rate(distance_m: Any, at_toe: Toe, options: ModelOptions) -> Any:
+    """d(w)/ds (1/m) of :func:`pitch_up_weight`: 30 w^2 (1 - w)^2 / s_p inside the pitch-up, 0 outside."""
+    if options.toe_contact != "first_contact":
+        return 0.0 * distance_m
+    s_p = smax(at_toe.pitch_up_m, 1e-3)
+    w = (distance_m + s_p) / s_p
+    return select(w >= 1.0, 0.0 * w, select(w <= 0.0, 0.0 * w, 30.0 * (w * (1.0 - w)) ** 2 / s_p))
+
+
+def trim(distance_m: Any, slipway_angle_rad: Any, at_toe: Toe, options: ModelOptions) -> Any:
+    """The hull's trim (rad, bow up) at ``distance_m``: level at first contact, theta from the toe on, and
+    theta w(s) over the pitch-up (the share the immersed geometry passes from the floating hull to the wedge)."""
+    return slipway_angle_rad * pitch_up_weight(distance_m, at_toe, options)
+
+
+def body_point_height(distance_m: Any, x_m: Any, z_m: Any, slipway_angle_rad: Any, vehicle: Any, at_toe: Toe,
+                      options: ModelOptions) -> Any:
+    """Height (m, above the toe's rear contact) of the point of the rigid vehicle ``x_m`` forward of the rear
+    axle's contact and ``z_m`` above the wheels' ground line, at ``distance_m`` along the slipway.
+
+    The front wheels are on the ramp ``s + L_wb`` up from the toe and the body trims by :func:`trim` about them:
+    ``z = (s + L_wb) sin(theta) - (L_wb - x) sin(phi) + z cos(phi)``; from the toe on (phi = theta) the point
+    rises with the ramp, ``sin(theta)`` a metre."""
+    phi = trim(distance_m, slipway_angle_rad, at_toe, options)
+    wb = vehicle.wheelbase_m
+    return (distance_m + wb) * ca.sin(slipway_angle_rad) - (wb - x_m) * ca.sin(phi) + z_m * ca.cos(phi)
+
+
+def body_point_rise_rate(distance_m: Any, x_m: Any, z_m: Any, slipway_angle_rad: Any, vehicle: Any, at_toe: Toe,
+                         options: ModelOptions) -> Any:
+    """d/ds of :func:`body_point_height` (m/m): ``sin(theta) - ((L_wb - x) cos(phi) + z sin(phi)) theta dw/ds``."""
+    phi = trim(distance_m, slipway_angle_rad, at_toe, options)
+    dphi = slipway_angle_rad * _pitch_up_weight_rate(distance_m, at_toe, options)
+    return ca.sin(slipway_angle_rad) - ((vehicle.wheelbase_m - x_m) * ca.cos(phi) + z_m * ca.sin(phi)) * dphi
+
+
+def cg_body_position(vehicle: Any) -> tuple[Any, Any]:
+    """(x, z) of the centre of gravity (m): ``front_axle_fraction`` of the wheelbase forward of the rear axle
+    (the static axle loads), ``cg_height_m`` above the ground line."""
+    return vehicle.front_axle_fraction * vehicle.wheelbase_m, vehicle.cg_height_m
+
+
+def buoyancy_body_position(distance_m: Any, draft_m: Any, slipway_angle_rad: Any, vehicle: Any, at_toe: Toe,
+                           options: ModelOptions) -> tuple[Any, Any]:
+    """(x, z) of the centre of buoyancy in the vehicle's frame (m, as :func:`body_point_height`).
+
+    ``buoyancy_centre = cg``: the CG. ``centroid``: on the wedge the triangle's centroid, ``L_wl/3`` forward of
+    the stern and a third of the stern draft above the keel; afloat level, under the CG (the floating
+    equilibrium) at Morrish's ``KB = T (5/6 - C_B/(3 C_WP))`` above the keel; over the pitch-up the two blended
+    with the immersed geometry's share ``w(s)``."""
+    x_g, z_g = cg_body_position(vehicle)
+    if options.buoyancy_centre == "cg":
+        return x_g + 0.0 * distance_m, z_g + 0.0 * distance_m
+    keel = vehicle.ground_clearance_m
+    draft_m = select(distance_m >= 0.0, draft_m, at_toe.draft_m)  # over the pitch-up, the wedge it passes to
+    x_wedge = waterline_length(draft_m, slipway_angle_rad, options) / 3.0 - vehicle.rear_overhang_m
+    z_wedge = keel + draft_m * ca.cos(slipway_angle_rad) / 3.0
+    t0 = at_toe.floating_draft_m
+    z_float = keel + t0 * (5.0 / 6.0 - vehicle.block_coefficient / (3.0 * vehicle.waterplane_coefficient))
+    w = pitch_up_weight(distance_m, at_toe, options)
+    return (1.0 - w) * x_g + w * x_wedge, (1.0 - w) * z_float + w * z_wedge
 
 
 def stern_depth(distance_m: Any, slipway_angle_rad: Any, at_toe: Toe, options: ModelOptions) -> Any:
