@@ -115,11 +115,11 @@ def simulator_phase(phase: str, options: ModelOptions) -> str:
 
 def immersion(phase: str, s: Any, veh: Any, angle: Any, options: ModelOptions, eps: float = DEFAULT_EPS) -> Any:
     """Share of the propeller's open-water thrust in a phase at distance ``s`` (m), per ``propeller_immersion``."""
-    if options.propeller_immersion == "stern_draft":
+    if options.propeller_immersion != "afloat_full":
         if simulator_phase(phase, options) == "water":
             return phases.water_immersion(veh, options)
-        return propeller.immersion_fraction(slipway.stern_depth(s, angle, slipway.toe(angle, veh, options), options),
-                                            veh)
+        return propeller.thrust_share(slipway.stern_depth(s, angle, slipway.toe(angle, veh, options), options),
+                                      veh, options.propeller_immersion)
     if phase == "water":
         return 1.0
     if phase == "transition":
@@ -319,7 +319,7 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     t_max, p_max, w_max = veh.max_torque_nm, veh.peak_power_W, veh.max_speed_rad_s
     g: list[tuple[str, Any, float]] = [("torque", (prop["T_motor"] - t_max) / _TORQUE, -np.inf),
                                        ("power", (prop["P_shaft"] - p_max) / _POWER, -np.inf)]
-    prop_on_land = options.propeller_immersion == "stern_draft"
+    prop_on_land = options.propeller_immersion != "afloat_full"
     one_shaft = options.drivetrain == "single_motor"
     prop_driven = phase != "land" or prop_on_land
     if prop_driven and (phase == "water" or not one_shaft):

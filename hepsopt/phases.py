@@ -57,23 +57,30 @@ def land_envelope(v: Any, vehicle: Any, grade_rad: Any, options: ModelOptions, e
     return force
 
 
-def _propeller_validity(v: Any, thrust: Any, immersion: Any, vehicle: Any, options: ModelOptions) -> dict[str, Any]:
-    """The open-water propeller's J / J_T0 at the operating point of a net ``thrust`` (N) at speed ``v``."""
+def _propeller_validity(v: Any, thrust: Any, immersion: Any, vehicle: Any, options: ModelOptions,
+                        stern_draft_m: Any = None) -> dict[str, Any]:
+    """The open-water propeller's J / J_T0 at the operating point of a net ``thrust`` (N) at speed ``v``, and with
+    ``propeller_immersion = ventilation`` the shaft's h/R at ``stern_draft_m`` (m)."""
     if options.propeller_thrust != "open_water":
         return {}
+    out = {}
+    if options.propeller_immersion == "ventilation" and stern_draft_m is not None:
+        out = validity.outputs(propeller.VENTILATION_RANGES,
+                               {"h/R": propeller.ventilation_validity(stern_draft_m, vehicle) + 0.0 * v})
     D = vehicle.propeller_diameter_m
     b = propeller.advance_speed(v, vehicle.wake_fraction) / (D * vehicle.kt_zero_j)
     gross = smax(thrust, 0.0) / ((1.0 - vehicle.thrust_deduction) * smax(immersion, 1e-3)
                                  * vehicle.water_density_kg_m3 * D**4 * vehicle.kt0)
     n = 0.5 * (b + ca.sqrt(b**2 + 4.0 * gross))
-    return validity.outputs(propeller.PROPELLER_RANGES, {"J/J_T0": propeller.advance_ratio_share(n, v, vehicle)})
+    return {**out, **validity.outputs(propeller.PROPELLER_RANGES,
+                                      {"J/J_T0": propeller.advance_ratio_share(n, v, vehicle)})}
 
 
 def water_immersion(vehicle: Any, options: ModelOptions) -> Any:
     """Share of the open-water thrust afloat: 1 (paper) or the immersed share of the disc at the level draft."""
     if options.propeller_immersion == "afloat_full":
         return 1.0
-    return propeller.immersion_fraction(water.level_hull(vehicle, options).draft_m, vehicle)
+    return propeller.thrust_share(water.level_hull(vehicle, options).draft_m, vehicle, options.propeller_immersion)
 
 
 def water_forces(v: Any, thrust: Any, vehicle: Any, options: ModelOptions) -> dict[str, Any]:
@@ -85,7 +92,7 @@ def water_forces(v: Any, thrust: Any, vehicle: Any, options: ModelOptions) -> di
            "buoyancy": vehicle.water_density_kg_m3 * vehicle.gravity_m_s2 * hull.volume_m3,
            "P_thrust": thrust * v, "P_dissipated": r["R_T"] * v}
     out.update(r)
-    out.update(_propeller_validity(v, thrust, water_immersion(vehicle, options), vehicle, options))
+    out.update(_propeller_validity(v, thrust, water_immersion(vehicle, options), vehicle, options, hull.draft_m))
     return out
 
 
@@ -166,8 +173,9 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
     out.update(hydro)
     out.update(extra)
     out.update(slipway.validity_quantities(s, slipway_angle_rad, vehicle, options, d_max))
-    if options.propeller_immersion == "stern_draft":
-        out.update(_propeller_validity(v, thrust, propeller.immersion_fraction(depth, vehicle), vehicle, options))
+    if options.propeller_immersion != "afloat_full":
+        out.update(_propeller_validity(v, thrust, propeller.thrust_share(depth, vehicle, options.propeller_immersion),
+                                       vehicle, options, depth))
     return out
 
 

@@ -63,9 +63,11 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                      "or the triangular prism 1/2 B L_wl d"),
     "buoyancy_centre": (("cg", "centroid"), "slipway axle loads with the buoyancy through the CG (paper) or at "
                         "the wedge's centroid, L_wl/3 forward of the stern (moments about the rear contact)"),
-    "propeller_immersion": (("afloat_full", "stern_draft"),
+    "propeller_immersion": (("afloat_full", "stern_draft", "ventilation"),
                             "propeller fully immersed at any floating draft and faded on the slipway (paper "
-                            "transition) or one rule everywhere: the immersed share of the disc at the stern draft"),
+                            "transition), or one rule everywhere from the stern draft: the immersed share of the disc "
+                            "(stern_draft) or Minsaas et al.'s (1983) thrust loss against the shaft's submergence h/R "
+                            "(ventilation)"),
     "toe_contact": (("none", "first_contact"),
                     "the slipway starts on the wedge (paper) or with the first contact: front wheels on the ramp, "
                     "the hull trimming from level to theta, one resistance model for the floating and the "
@@ -111,7 +113,7 @@ class ModelOptions:
     holtrop_version: str = "1984"
     wedge_volume: str = "prism"
     buoyancy_centre: str = "centroid"
-    propeller_immersion: str = "stern_draft"
+    propeller_immersion: str = "ventilation"
     toe_contact: str = "first_contact"
     drivetrain: str = "single_motor"
     driveline_losses: str = "meshes"

@@ -13,7 +13,7 @@ from typing import Any
 
 import casadi as ca
 
-from .smooth import smax, smin
+from .smooth import select, smax, smin
 from .validity import Range
 
 #: The linear open-water curves stand for a B4-55-like propeller between bollard pull (J = 0) and zero thrust
@@ -22,6 +22,17 @@ PROPELLER_RANGES: tuple[Range, ...] = (
     Range("open_water_propeller", "J/J_T0", 0.0, 1.0, "linearised B4-55 K_T(J), K_Q(J): from bollard pull to "
           "zero thrust"),
 )
+#: The thrust of a propeller near the surface: Minsaas, Faltinsen & Persson (1983), "On the importance of added
+#: resistance, propeller immersion and propeller ventilation for large ships in a seaway" (PRADS 1983), the loss
+#: of effective disc area against the shaft's submergence h over the radius R, as given by Faltinsen (Sea Loads on
+#: Ships and Offshore Structures, 1990) and Smogeli (NTNU thesis, 2006): fitted from the shaft at the surface to
+#: full immersion at h/R = 1.3.
+VENTILATION_RANGES: tuple[Range, ...] = (
+    Range("propeller_ventilation", "h/R", 0.0, 1.3, "Minsaas et al. 1983: thrust loss of a propeller near the surface, "
+          "from the shaft at the surface (h/R = 0) to full immersion (h/R = 1.3)"),
+)
+#: beta = 1 - A (1 - B h/R)^C of Minsaas et al. (1983)
+MINSAAS_A, MINSAAS_B, MINSAAS_C = 0.675, 0.769, 1.72
 #: Width (a share of the diameter) over which the thrust fades in and out as the disc leaves the water: a
 #: partly immersed propeller ventilates gradually, so the fade is a smooth S-curve, not a kink, in the
 #: simulator and the optimiser alike.
@@ -104,6 +115,42 @@ def immersion_fraction(stern_draft_m: Any, vehicle: Any, eps: float = IMMERSION_
     """
     share = (stern_draft_m - vehicle.propeller_depth_m) / vehicle.propeller_diameter_m
     return smin(smax(share, 0.0, eps), 1.0, eps)
+
+
+def shaft_submergence_ratio(stern_draft_m: Any, vehicle: Any) -> Any:
+    """h/R: the depth of the propeller shaft below the surface over the radius, at a stern draft (m); the shaft
+    lies ``propeller_depth_m + D/2`` above the keel."""
+    radius = 0.5 * vehicle.propeller_diameter_m
+    return (stern_draft_m - vehicle.propeller_depth_m - radius) / radius
+
+
+def ventilation_share(stern_draft_m: Any, vehicle: Any, eps: float = IMMERSION_SMOOTHING) -> Any:
+    """Share of the open-water thrust near the surface (0 to 1): Minsaas et al. (1983),
+    ``beta = 1 - 0.675 (1 - 0.769 h/R)^1.72`` for h/R < 1.3 and 1 deeper (:data:`VENTILATION_RANGES`); 0.325 with the
+    shaft at the surface, zero from h/R = -0.33 up (the formula's own zero; below h/R = 0 it is extrapolated, and
+    :func:`ventilation_validity` says so where the thrust still counts). ``eps`` smooths both corners. The torque
+    the propeller absorbs is taken as in open water (a ventilating propeller's falls less than its thrust, so this
+    overstates the motor's load: conservative)."""
+    x = shaft_submergence_ratio(stern_draft_m, vehicle)
+    base = ca.fmax(1.0 - MINSAAS_B * x, 0.0)  # (1 - B h/R)^1.72 is C1 at its zero, h/R = 1.3
+    beta = 1.0 - MINSAAS_A * base**MINSAAS_C
+    # max(beta, 0) made C1 by a parabola over |beta| < eps: exact outside (1 when deep, 0 when out)
+    return select(beta >= eps, beta, select(beta <= -eps, 0.0 * beta, (beta + eps) ** 2 / (4.0 * eps)))
+
+
+def ventilation_validity(stern_draft_m: Any, vehicle: Any) -> Any:
+    """h/R for the validity check where the thrust still counts (share above 1 %), else 1 (inside the range);
+    deeper than 1.3 the formula's own full immersion, so at most 1.3."""
+    x = shaft_submergence_ratio(stern_draft_m, vehicle)
+    return ca.if_else(ventilation_share(stern_draft_m, vehicle) > 0.01, ca.fmin(x, 1.3), 1.0)
+
+
+def thrust_share(stern_draft_m: Any, vehicle: Any, rule: str) -> Any:
+    """Share of the open-water thrust at a stern draft (m) by ``propeller_immersion``'s rule: ``ventilation``
+    (:func:`ventilation_share`) or the immersed share of the disc (:func:`immersion_fraction`)."""
+    if rule == "ventilation":
+        return ventilation_share(stern_draft_m, vehicle)
+    return immersion_fraction(stern_draft_m, vehicle)
 
 
 def advance_ratio_share(n: Any, speed: Any, vehicle: Any) -> Any:

@@ -44,12 +44,13 @@ def outputs(ranges: Iterable[Range], values: dict[str, Any]) -> dict[str, Any]:
 @functools.cache
 def _registry() -> dict[str, Range]:
     from .powertrain import DRIVETRAIN_RANGES
-    from .propeller import PROPELLER_RANGES
+    from .propeller import PROPELLER_RANGES, VENTILATION_RANGES
     from .slipway import SLIPWAY_RANGES
     from .water import BLUFF_RANGES, HOLTROP_MENNEN_RANGES, TABLE_RANGES
 
     return {r.output_name: r for r in (*HOLTROP_MENNEN_RANGES, *BLUFF_RANGES, *TABLE_RANGES, *PROPELLER_RANGES,
-                                       *SLIPWAY_RANGES, *DRIVETRAIN_RANGES)}
+                                       *SLIPWAY_RANGES, *DRIVETRAIN_RANGES,
+                                       *VENTILATION_RANGES)}
 
 
 def assess(phase: str, series: dict[str, np.ndarray], t: np.ndarray | None = None,
