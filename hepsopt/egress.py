@@ -45,9 +45,9 @@ INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Loc
 
 
 #: the weight (s/J) of the battery energy in the time objective of one motor: it picks, among equal least times, the
-#: one of least energy (a wheel clutch could slip where the wheels are at their grip anyway); 1e-10 s/J changes the
-#: time by about 1e-5 s at most in a 100 kJ egress, far below the collocation tolerance
-TIME_ENERGY_TIE_S_PER_J = 1e-10
+#: one of least energy (a wheel clutch could slip where the wheels are at their grip anyway); 1e-9 s/J adds
+#: 1e-4 s to the objective of a 100 kJ egress (the time reported is the arrival time alone)
+TIME_ENERGY_TIE_S_PER_J = 1e-9
 
 
 @dataclass

@@ -132,7 +132,9 @@ def ventilation_share(stern_draft_m: Any, vehicle: Any, eps: float = IMMERSION_S
     the propeller absorbs is taken as in open water (a ventilating propeller's falls less than its thrust, so this
     overstates the motor's load: conservative)."""
     x = shaft_submergence_ratio(stern_draft_m, vehicle)
-    base = ca.fmax(1.0 - MINSAAS_B * x, 0.0)  # (1 - B h/R)^1.72 is C1 at its zero, h/R = 1.3
+    # (1 - B h/R)^1.72 is C1 at its zero, h/R = 1.3; kept above zero (by 1e-7 deep) so that its second derivative,
+    # which an NLP's Hessian takes, stays finite
+    base = smax(1.0 - MINSAAS_B * x, 0.0, 1e-3)
     beta = 1.0 - MINSAAS_A * base**MINSAAS_C
     # max(beta, 0) made C1 by a parabola over |beta| < eps: exact outside (1 when deep, 0 when out)
     return select(beta >= eps, beta, select(beta <= -eps, 0.0 * beta, (beta + eps) ** 2 / (4.0 * eps)))
