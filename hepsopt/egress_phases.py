@@ -3,14 +3,15 @@
 States ``x = [s (m), v (m/s), E_batt (J)]``, and ``theta`` (-), the winding temperature of
 :mod:`hepsopt.physics.thermal`, in the phases built with ``thermal=True`` (bounded by 1: the solver
 uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`); controls
-``u = [T_wheel, T_prop]``, the motor torque
-(N*m) sent to the wheels and to the propeller (one motor shares its torque and power between the two
-paths; only the propeller acts in water, only the wheels on land). The forces come from
-:mod:`hepsopt.phases` through the simulator's CasADi Functions (:func:`hepsopt.simulate.phase_functions`),
-so the optimiser integrates exactly what the simulator replays. This module turns the controls into
-the simulator's propulsion ``[F_wheel, thrust, P_shaft]`` and states the path constraints: motor
-torque <= T_max, shaft power <= P_max, motor speed <= its maximum, wheel force <= mu N_rear (the
-driven axle's load falls with buoyancy), non-negative axle loads.
+``u = [T_wheel, T_prop, omega_slip]``: the motor torque (N*m) sent to the wheels and to the propeller and the
+wheel clutch's slip (rad/s). With ``drivetrain = single_motor`` (:func:`propulsion`) one motor turns at one speed:
+the propeller's while afloat, the wheels' plus the clutch's slip on the ground, where the propeller's torque
+follows from that speed. The forces come from :mod:`hepsopt.phases` through the simulator's CasADi Functions
+(:func:`hepsopt.simulate.phase_functions`), so the optimiser integrates exactly what the simulator replays. This
+module turns the controls into the simulator's propulsion ``[F_wheel, thrust, P_shaft, T_motor, omega_motor]``
+and states the path constraints: motor torque <= T_max, shaft power <= P_max (together the one envelope at the
+one speed), motor speed <= its maximum, wheel force <= mu N_rear (the driven axle's load falls with buoyancy),
+non-negative axle loads.
 
 The NLP parameter vector is the vehicle's fields followed by :data:`PROBLEM_NAMES` (SI units).
 The propeller is always the open-water K_T(J)/K_Q(J) model here: the paper's ratio thrust (eqs
@@ -196,7 +197,7 @@ def motor_torque_limit(omega_motor: Any, veh: Any) -> Any:
 class EgressPhase:
     """An egress phase: the generic OCP phase plus the Functions that report and replay it.
 
-    ``to_simulator(x, u, p) -> [F_wheel, thrust, P_shaft]`` (the simulator's controls);
+    ``to_simulator(x, u, p) -> [F_wheel, thrust, P_shaft, T_motor, omega_motor]`` (the simulator's controls);
     ``policy(x, p) -> u``: the full-envelope control law (traction-limited); ``envelope_law(x, p)``:
     that law as the simulator's controls; ``outputs(x, u, p)`` every named force and power
     (``output_names``).
@@ -242,7 +243,7 @@ def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: fl
         return ca.vertcat(0.0, _prop_envelope(v, veh, t_max, p_max), 0.0)
     t_grip = 1e9 * t_max
     if options.traction_limit == "on":
-        f = _simulated(phase, x, ca.vertcat(0.0, 0.0, 0.0), p, options, eps)
+        f = _simulated(phase, x, ca.DM.zeros(5), p, options, eps)
         t_grip = smax(f["F_traction_max"] * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio), 0.0)
     t_cap = smin(smin(t_max, p_max / omega_w), t_grip)
     if phase == "land":
@@ -313,7 +314,7 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     veh, angle, _ = split_parameters(p, options)
     prop = propulsion(phase, x, u, veh, angle, options, eps)
-    u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"])
+    u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"], prop["T_motor"], prop["omega_motor"])
     forces = _simulated(phase, x, u_sim, p, options, eps)
     dynamics = ca.Function(f"{phase}_dynamics", [x, u, p], [forces["xdot"]])
     t_max, p_max, w_max = veh.max_torque_nm, veh.peak_power_W, veh.max_speed_rad_s
@@ -337,7 +338,7 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
                                      "immersion", "P_clutch_loss")},
              "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"],
              "T_max": motor_torque_limit(prop["omega_motor"], veh) if one_shaft else t_max, "P_max": p_max,
-             "P_batt": smax(prop["P_shaft"], 0.0, eps) / veh.motor_efficiency}
+             "P_batt": smax(forces["P_electric"], 0.0, eps)}
     if phase != "water" and not one_shaft and prop_driven:
         # the paper's two speeds: where the propeller takes torque, its motor-side speed over the wheels'
         ratio = prop["omega_prop"] / smax(prop["omega_motor"], 1e-3)

@@ -15,6 +15,7 @@ from scipy.optimize import brentq
 
 from . import phases
 from .physics import validity
+from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
 from .simulate import ControlLaw, Trajectory, parameter_vector, phase_functions, simulate
 from .vehicle import Vehicle
@@ -127,6 +128,7 @@ def top_speed(phase: str, vehicle: Vehicle, options: ModelOptions, angle_rad: fl
 def max_grade(vehicle: Vehicle, options: ModelOptions, v: float) -> float:
     """Largest grade angle (rad) the vehicle holds at steady speed ``v`` (m/s) on land."""
     cap = options.gradeability_traction == "envelope"
+    vehicle = effective_vehicle(vehicle, options)
 
     def excess(angle: float) -> float:
         force = phases.land_envelope(v, vehicle, angle, options, torque_cap=cap)

@@ -2,8 +2,8 @@
 
 The phase models of :mod:`hepsopt.phases` are turned once into CasADi Functions of the state
 ``x = [s, v, E_batt, W_prop, theta]`` (m, m/s, J, J, -: the winding temperature of
-:mod:`hepsopt.physics.thermal`), the propulsion ``u = [F_wheel, thrust, P_shaft]``
-(N, N, W) and the parameters ``p = [vehicle fields..., angle_rad]``, then integrated by scipy's
+:mod:`hepsopt.physics.thermal`), the propulsion ``u = [F_wheel, thrust, P_shaft, T_motor, omega_motor]``
+(N, N, W, N*m, rad/s) and the parameters ``p = [vehicle fields..., angle_rad]``, then integrated by scipy's
 adaptive Runge-Kutta (DOP853) with events: a distance reached, a speed reached, a stall.
 The control law is the full motor envelope (the paper's) unless a control function is given.
 """
@@ -22,7 +22,7 @@ import numpy as np
 from . import integrate, phases
 from .errors import InputError
 from .ocp import compiled
-from .physics import thermal, validity
+from .physics import motor, thermal, validity
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
 from .physics.smooth import smax
@@ -31,7 +31,9 @@ from .vehicle import NAMES, Vehicle
 STATE_NAMES = ("s", "v", "E_batt", "W_prop", "theta")
 #: the states a control law (and the egress OCP) sees: s, v, E_batt, theta
 LAW_STATES = (0, 1, 2, 4)
-CONTROL_NAMES = ("F_wheel", "thrust", "P_shaft")
+#: the propulsion: the wheels' force and the net thrust (N), the motor's shaft power (W), and its torque (N*m) and
+#: speed (rad/s), from which the loss map gives the electrical power (``motor_losses = map``)
+CONTROL_NAMES = ("F_wheel", "thrust", "P_shaft", "T_motor", "omega_motor")
 
 
 @dataclass
@@ -100,15 +102,20 @@ def thermal_vehicle(veh: Any, theta: Any, options: ModelOptions) -> Any:
 
 
 def _envelope(phase: str, s: Any, v: Any, veh: Any, angle: Any, options: ModelOptions) -> list[Any]:
+    """The full-envelope law as the simulator's controls (:data:`CONTROL_NAMES`)."""
     eta = veh.driveline_efficiency
     if phase == "water":
         env = phases.water_envelope(v, veh, options)
-        return [0.0, env["thrust"], env["shaft_power"]]
+        omega = env.get("omega", 0.0 * v)
+        torque = env.get("torque", env["shaft_power"] / smax(omega, 1e-3))
+        return [0.0, env["thrust"], env["shaft_power"], torque, omega]
     if phase == "land":
         force = phases.land_envelope(v, veh, angle, options)
     else:
         force = phases.transition_envelope(s, v, veh, angle, options)
-    return [force, 0.0, force * smax(v, 0.0) / eta]
+    omega = smax(v, 0.0) * veh.wheel_gear_ratio / veh.wheel_radius_m
+    torque = force * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio)
+    return [force, 0.0, force * smax(v, 0.0) / eta, torque, omega]
 
 
 @functools.lru_cache(maxsize=64)
@@ -127,8 +134,12 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
     veh = effective_vehicle(Vehicle.from_vector(p), options)
     angle = p[len(NAMES)]
     out = _forces(phase, x[0], x[1], u, veh, angle, options, eps)
+    if options.motor_losses == "map":
+        out["P_electric"] = u[2] + motor.loss_W(u[3], u[4], veh)  # motor and inverter losses at (T, omega)
+    else:
+        out["P_electric"] = smax(u[2], 0.0, eps) / veh.motor_efficiency
+    p_batt = smax(out["P_electric"], 0.0, eps)  # no regeneration credit on a climb
     names = tuple(sorted(k for k, val in out.items() if not isinstance(val, str)))
-    p_batt = smax(u[2], 0.0, eps) / veh.motor_efficiency
     theta_dot = thermal.winding_rate(x[4], u[2], veh.rated_power_W, veh.winding_time_constant_s)
     xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1], theta_dot)
     rhs = ca.Function(f"{phase}_rhs", [x, u, p], [xdot, ca.vertcat(*[out[k] for k in names])])
@@ -141,7 +152,8 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
 
 @dataclass(frozen=True)
 class ControlLaw:
-    """A state-feedback law as a CasADi Function: ``function(x, q) -> [F_wheel, thrust, P_shaft]`` of the
+    """A state-feedback law as a CasADi Function: ``function(x, q) -> [F_wheel, thrust, P_shaft, T_motor,
+    omega_motor]`` of the
     states ``x = [s, v, E_batt]`` or ``[s, v, E_batt, theta]`` (:data:`LAW_STATES`) and its own parameters ``q``
     (``params``). The simulator
     fuses it with the dynamics into one Function, one call per right-hand side (a Python callback
@@ -200,7 +212,8 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
 
     ``theta0``: the winding temperature at the start (default: the vehicle's ``initial_winding_temperature``).
 
-    ``control(t, x) -> [F_wheel, thrust, P_shaft]`` (a callable, or a :class:`ControlLaw`) replaces the
+    ``control(t, x) -> [F_wheel, thrust, P_shaft, T_motor, omega_motor]`` (a callable, or a :class:`ControlLaw`;
+    a callable may leave out the last two) replaces the
     envelope law (used to replay an optimal solution; ``eps`` is then the optimiser's smoothing).
     The envelope law and a :class:`ControlLaw` are integrated by :mod:`hepsopt.integrate` (Dormand-Prince
     5(4), one CasADi call per step), a Python callable by scipy's DOP853, both to ``rtol``/``atol``.
@@ -262,7 +275,9 @@ def _simulate_callable(phase: str, vehicle: Vehicle, options: ModelOptions, angl
     p_dm = ca.DM(parameter_vector(vehicle, angle_rad))
 
     def law(t: float, x: np.ndarray) -> np.ndarray:
-        return np.asarray(control(t, x), dtype=float)
+        u = np.asarray(control(t, x), dtype=float).ravel()
+        # [F_wheel, thrust, P_shaft] alone: no torque and speed, so the map's loss is the inverter's constant
+        return np.concatenate([u, np.zeros(len(CONTROL_NAMES) - u.size)]) if u.size < len(CONTROL_NAMES) else u
 
     def f(t: float, x: np.ndarray) -> np.ndarray:
         return np.asarray(xdot_f(x, law(t, x), p_dm)).ravel()

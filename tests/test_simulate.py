@@ -15,10 +15,13 @@ def _trapz(y, x):
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
 
 
-def test_constant_force_land_run_matches_tanh_solution(vehicle):
-    # below base speed the wheel force is the torque cap: dv/dt = (A - c v^2)/M, v = sqrt(A/c) tanh(t sqrt(A c)/M)
-    force = (vehicle.driveline_efficiency * vehicle.wheel_gear_ratio * vehicle.max_torque_nm / vehicle.wheel_radius_m)
+def test_constant_force_land_run_matches_tanh_solution(vehicle, consistent_vehicle):
+    # below base speed the wheel force is the torque cap: dv/dt = (A - c v^2)/M, v = sqrt(A/c) tanh(t sqrt(A c)/M),
+    # through the consistent model's gears (0.975 a stage, two stages)
+    assert consistent_vehicle.driveline_efficiency == pytest.approx(0.975**2, rel=1e-15)
     tr = simulate("land", vehicle, CONSISTENT, t_end=1.5)
+    vehicle = consistent_vehicle
+    force = (vehicle.driveline_efficiency * vehicle.wheel_gear_ratio * vehicle.max_torque_nm / vehicle.wheel_radius_m)
     base_speed = vehicle.driveline_efficiency * vehicle.peak_power_W / force
     assert tr.v[-1] < base_speed
     a_net = force - vehicle.rolling_coefficient * vehicle.weight_N
@@ -62,13 +65,13 @@ def test_events_distance_speed_and_stall(vehicle):
     assert tr.status == "distance" and tr.s[-1] == pytest.approx(100.0, abs=1e-8)
     tr = simulate("land", vehicle, CONSISTENT, v_target=10.0, t_end=100.0)
     assert tr.status == "target_speed" and tr.v[-1] == pytest.approx(10.0, abs=1e-8)
-    # consistent model: 860 kg cannot climb 20 deg with the ~1650 N wheel-force cap (REPRODUCTION.md sec. 4), even
-    # with the propeller pushing while it is immersed
+    # consistent model: 860 kg cannot climb 20 deg with the ~1570 N wheel-force cap (1650 N with the paper's 0.9995
+    # driveline; REPRODUCTION.md sec. 4), even with the propeller pushing while it is immersed: it stalls 0.30 m up
     from hepsopt.paper import transition_law
 
     tr = simulate("transition", vehicle, CONSISTENT, angle_rad=20 * DEG, v0=0.5, s_end=2.391, t_end=30.0,
                   control=transition_law(vehicle, CONSISTENT, 20 * DEG))
-    assert tr.status == "stalled" and 0.3 < tr.s[-1] < 2.391
+    assert tr.status == "stalled" and 0.2 < tr.s[-1] < 2.391
     grade_force = vehicle.weight_N * (math.sin(20 * DEG) + vehicle.slipway_rolling_coefficient * math.cos(20 * DEG))
     assert tr.outputs["F_wheel"].max() < grade_force
 

@@ -10,6 +10,7 @@ from hepsopt import egress_phases, phases
 from hepsopt.errors import InputError
 from hepsopt.paper import replay_water, top_speed
 from hepsopt.physics import propeller, slipway, validity, water
+from hepsopt.physics.model_vehicle import effective_vehicle
 from hepsopt.physics.options import CONSISTENT, ModelOptions
 
 DEG = math.pi / 180
@@ -136,8 +137,10 @@ def test_table_resistance_reproduces_its_points(tmp_path, vehicle):
     assert r_light == pytest.approx(340.0 * (665.0 / 860.0) ** (2 / 3), rel=1e-9)
     # the optimiser can use it: top speed in water with the table is where thrust meets the interpolated curve
     vt = top_speed("water", vehicle, opts, v_max=10.0)
-    thrust = float(phases.water_envelope(vt, vehicle, opts)["thrust"])
-    assert thrust == pytest.approx(float(water.hull_resistance(hull, vt, vehicle, opts)["R_T"]), rel=1e-6)
+    seen = effective_vehicle(vehicle, opts)  # the simulator's vehicle: gears as parts, sea water
+    thrust = float(phases.water_envelope(vt, seen, opts)["thrust"])
+    hull = water.level_hull(seen, opts)
+    assert thrust == pytest.approx(float(water.hull_resistance(hull, vt, seen, opts)["R_T"]), rel=1e-6)
     # bad tables: one line naming the problem
     for text, what in (("speed,force\n1,2\n", "header"), ("speed_m_s,resistance_N\n1,2\n", "at least 2"),
                        ("speed_m_s,resistance_N\n2,5\n1,6\n", "increasing"), ("speed_m_s,resistance_N\n1,x\n2,3\n",
@@ -165,10 +168,11 @@ def test_froude_warning_once_when_fn_passes_045(vehicle):
     lines = stream.getvalue().splitlines()
     assert sum("holtrop_mennen Fn" in line for line in lines) == 1
     assert len(lines) == len(entries) == len({(e["model"], e["quantity"]) for e in entries})
-    # the published method lets the packaged vehicle swim at Fn 1.09 (24.8 km/h, the issue's artefact) and says so;
+    # the published method lets the packaged vehicle swim at Fn 1.05 (23.8 km/h through the consistent model's gears;
+    # 24.8 km/h, the issue's artefact, with the paper's 0.9995) and says so;
     # the bluff-hull default keeps it below its Fn 0.5 (but the hull's L/B and B/T stay out of range)
     plain = [e for e in replay_water(vehicle, opts, masses=(860.0,)).validity() if e["quantity"] == "Fn"]
-    assert len(plain) == 1 and plain[0]["value"] == pytest.approx(24.8 / 3.6 / math.sqrt(9.81 * 4.0), rel=0.02)
+    assert len(plain) == 1 and plain[0]["value"] == pytest.approx(23.8 / 3.6 / math.sqrt(9.81 * 4.0), rel=0.02)
     slow = replay_water(vehicle, CONSISTENT, masses=(860.0,)).validity()
     assert not [e for e in slow if e["quantity"] == "Fn"]
     assert {e["quantity"] for e in slow} == {"L/B", "B/T"}
@@ -213,17 +217,27 @@ def test_continuity_at_first_contact_and_at_the_toe(vehicle, theta):
     assert abs(after["N_rear"]) < 1e-3  # the rear wheels just touch at the toe
     # the propeller: one immersion rule, so the egress's water phase and transition push alike at the toe
     p = np.array([*vehicle.to_vector(), th, 10.0, 6.0, 0.0, 60.0])
-    veh, angle, _ = egress_phases.split_parameters(p)
+    veh, angle, _ = egress_phases.split_parameters(p, opts)
     x = [0.0, v, 0.0]
-    t_prop = [0.0, 15.0]
-    push = [float(egress_phases.propulsion(ph, x, t_prop, veh, angle, opts)["thrust"])
+    t_prop = [0.0, 15.0, 0.0]
+    # (the thrust share; one motor drives the propeller from its torque afloat and from its speed on the ramp)
+    share_at_toe = [float(egress_phases.propulsion(ph, x, t_prop, veh, angle, opts)["immersion"])
+                    for ph in ("water", "transition")]
+    assert share_at_toe[0] == pytest.approx(share_at_toe[1], rel=1e-12)
+    paper_drive = opts.replace(drivetrain="paper")  # the same torque to the propeller in both: the same push
+    push = [float(egress_phases.propulsion(ph, x, t_prop, veh, angle, paper_drive)["thrust"])
             for ph in ("water", "transition")]
     assert push[0] == pytest.approx(push[1], rel=1e-12)
     far = float(egress_phases.propulsion("water", [-20.0, v, 0.0], t_prop, veh, angle, opts)["thrust"])
-    share = float(propeller.immersion_fraction(water.hull_afloat(vehicle).draft_m, vehicle))
+    # afloat the share is Minsaas et al.'s at the level draft's shaft submergence, 1 - 0.675 (1 - 0.769 h/R)^1.72
+    seen = effective_vehicle(vehicle, opts)
+    radius = 0.5 * seen.propeller_diameter_m
+    h_over_r = (float(water.hull_afloat(seen).draft_m) - seen.propeller_depth_m - radius) / radius
+    share = 1.0 - 0.675 * (1.0 - 0.769 * h_over_r) ** 1.72
+    assert float(propeller.ventilation_share(water.hull_afloat(seen).draft_m, seen)) == pytest.approx(share, rel=1e-6)
     assert far == pytest.approx(share * float(propeller.open_water_thrust(
-        propeller.speed_from_torque(vehicle.driveline_efficiency * vehicle.propeller_gear_ratio * 15.0, v, vehicle,
-                                    egress_phases.TORQUE_EPS), v, vehicle)), rel=1e-9)
+        propeller.speed_from_torque(0.975**2 * seen.propeller_gear_ratio * 15.0, v, seen,
+                                    egress_phases.TORQUE_EPS), v, seen)), rel=1e-6)
 
 
 def test_paper_options_keep_the_paper_hull(vehicle):
