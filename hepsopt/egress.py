@@ -48,6 +48,8 @@ INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Loc
 #: one of least energy (a wheel clutch could slip where the wheels are at their grip anyway); 1e-9 s/J adds
 #: 1e-4 s to the objective of a 100 kJ egress (the time reported is the arrival time alone)
 TIME_ENERGY_TIE_S_PER_J = 1e-9
+#: a jump of the envelope law's wheel-clutch slip (rad/s between two samples) that the first mesh puts a boundary on
+SLIP_JUMP_RAD_S = 50.0
 
 
 @dataclass
@@ -145,6 +147,7 @@ def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
 
 
 def _wedge_ratio(vehicle: Vehicle, angle_rad: float, options: ModelOptions) -> float:
+    vehicle = effective_vehicle(vehicle, options)
     return float(slipway.toe_wedge_ratio(slipway.toe_draft(angle_rad, vehicle, options), angle_rad, vehicle, options))
 
 
@@ -381,6 +384,13 @@ class EgressSolver:
             assert self.transcription is not None
             self._cache = TranscriptionCache(self.transcription.ocp, self._ipopt())
             self._cache.add(self.transcription)
+        if guess is None and self.options.drivetrain == "single_motor":
+            # the first mesh with a boundary where this point's envelope law's slip jumps (same shape, so the same
+            # NLP), warm or cold alike: a control is continuous inside an interval, and the refinement keeps the
+            # branch each interval starts on, so the answer depends on where the first mesh puts the jump
+            run = run if run is not None else self.envelope(p)
+            if not run.stalled:
+                self.transcription = self.transcription.on(self._aligned_meshes(run, p))
         res, run = self._first_solve(p, start, run, timing, guess)
         if not res.success:
             run = run if run is not None else self.envelope(p)
@@ -499,9 +509,33 @@ class EgressSolver:
         assert run is not None
         return Solution([self._phase_from_guess(k, run, p) for k in range(len(self.phases))]), None
 
+    def _aligned_meshes(self, run: EnvelopeRun, p: np.ndarray) -> list[Mesh]:
+        """The problem's initial meshes with, in each phase, the interior boundary nearest to each jump of the
+        envelope law's wheel-clutch slip (more than :data:`SLIP_JUMP_RAD_S` between two samples) moved onto it.
+        One motor's optimal slip jumps where the propeller's push at its own speed falls below the push at the
+        envelope's corner; the collocation keeps the branch each interval starts on (tests/test_pointwise_optimum)."""
+        meshes = []
+        for k, traj in enumerate(run.trajectories):
+            mesh = Mesh.uniform(int(self.problem.mesh["intervals"][k]), int(self.problem.mesh["degree"]))
+            t = traj.t - traj.t[0]
+            if mesh.intervals < 2 or t[-1] <= 0.0:
+                meshes.append(mesh)
+                continue
+            x = np.vstack([traj.states[n] for n in self.states])
+            slip = np.asarray(self.phases[k].policy(x, p))[2]
+            breaks = mesh.breaks.copy()
+            for j in np.flatnonzero(np.abs(np.diff(slip)) > SLIP_JUMP_RAD_S):
+                tau = 0.5 * (t[j] + t[j + 1]) / t[-1]
+                i = 1 + int(np.argmin(np.abs(breaks[1:-1] - tau)))
+                if breaks[i - 1] + 1e-3 < tau < breaks[i + 1] - 1e-3:
+                    breaks[i] = tau
+            meshes.append(Mesh(np.diff(breaks), mesh.degree))
+        return meshes
+
     def _phase_from_guess(self, k: int, run: EnvelopeRun, p: np.ndarray) -> PhaseSolution:
-        """Mission phase ``k`` of the envelope law as a solution on the problem's initial mesh."""
-        mesh = Mesh.uniform(int(self.problem.mesh["intervals"][k]), int(self.problem.mesh["degree"]))
+        """Mission phase ``k`` of the envelope law as a solution on the NLP's initial mesh."""
+        assert self.transcription is not None
+        mesh = self.transcription.meshes[k]
         traj = run.trajectories[k]
         t = traj.t - traj.t[0]
         duration = max(float(t[-1]), 1e-2)

@@ -93,7 +93,7 @@ def phase_vehicle(phase: str, p: np.ndarray) -> Vehicle:
 
 def toe_draft(p: Any, options: ModelOptions) -> Any:
     """Draft at the slipway toe (m) for an NLP parameter vector."""
-    veh, angle, _ = split_parameters(p)
+    veh, angle, _ = split_parameters(p, options)
     return slipway.toe_draft(angle, veh, options)
 
 
@@ -273,16 +273,17 @@ SLIP_SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 def _single_motor_split(phase: str, x: Any, veh: Any, angle: Any, options: ModelOptions, eps: float, omega_w: Any,
                         t_grip: Any) -> Any:
     """The envelope law of one motor on the slipway: the largest push of a few motor speeds between the wheels'
-    own (the wheel clutch locked) and the propeller's fastest (:data:`SLIP_SHARES`); at each the propeller takes
-    what it absorbs at that speed and the wheels the rest of the one envelope, at most ``t_grip`` (the traction
-    limit)."""
+    own (the wheel clutch locked) and the propeller's fastest (:data:`SLIP_SHARES`), and the envelope's corner
+    (where the motor gives its full torque and its full power at once); at each the propeller takes what it
+    absorbs at that speed and the wheels the rest of the one envelope, at most ``t_grip`` (the traction limit)."""
     v = x[1]
     g_w, eta = veh.propeller_gear_ratio, veh.driveline_efficiency
     t_full = _prop_envelope(v, veh, veh.max_torque_nm, veh.peak_power_W)
     omega_full = 2.0 * math.pi * g_w * propeller.speed_from_torque(eta * g_w * t_full, v, veh)
     best = None
-    for share in SLIP_SHARES:
-        omega_m = smax(omega_w + share * (omega_full - omega_w), omega_w)
+    corner = veh.peak_power_W / veh.max_torque_nm  # full torque and full power at once
+    speeds = [smax(omega_w + share * (omega_full - omega_w), omega_w) for share in SLIP_SHARES]
+    for omega_m in (*speeds, smax(corner, omega_w)):
         t_prop = propeller.torque_from_speed(ground_propeller_speed(v, omega_m, veh), v, veh) / (eta * g_w)
         t_w = smax(smin(t_grip, motor_torque_limit(omega_m, veh) - t_prop), 0.0)
         u = ca.vertcat(t_w, 0.0, omega_m - omega_w)

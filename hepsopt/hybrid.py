@@ -424,7 +424,8 @@ class Powertrain:
         """Climb out of the water as an egress problem (``problem_name``: its slipway, distances and start) with
         this vehicle: by the full-envelope law (the paper's policy) or the time-optimal solution (``optimal``,
         an IPOPT solve). Steps the battery and generator through the run's samples with the egress phases'
-        electrical power (their constant ``motor_efficiency``); the vehicle leaves at the run's final speed.
+        electrical power (through the same loss model as the rest of the mission, ``motor_losses``), the shaft's
+        share of it from the run's shaft power; the vehicle leaves at the run's final speed.
         Returns the egress time (s); an egress the vehicle cannot climb is an :class:`InputError`."""
         from .egress import EgressSolver, parameter_vector
         from .problems import load_problem
@@ -440,6 +441,7 @@ class Powertrain:
             t = np.concatenate([o["t"] for o in outs])
             e = np.concatenate([o["E_batt"] for o in outs])
             v = np.concatenate([o["v"] for o in outs])
+            shaft = np.concatenate([o["P_shaft"] for o in outs])
         else:
             run = solver.envelope(parameter_vector(veh, problem))
             if run.stalled:
@@ -447,13 +449,14 @@ class Powertrain:
             t = np.concatenate([tr.t for tr in run.trajectories])
             e = np.concatenate([tr.states["E_batt"] for tr in run.trajectories])
             v = np.concatenate([tr.v for tr in run.trajectories])
+            shaft = np.concatenate([tr.outputs["P_shaft"] for tr in run.trajectories])
         keep = np.concatenate([[True], np.diff(t) > 1e-9])
-        t, e, v = t[keep], e[keep], v[keep]
+        t, e, v, shaft = t[keep], e[keep], v[keep], shaft[keep]
+        w_shaft = np.concatenate([[0.0], np.cumsum(0.5 * (shaft[1:] + shaft[:-1]) * np.diff(t))])  # J
         # steps of about EGRESS_STEP_S: the energy at the grid's times is the run's, so each step's mean power
         # is exact (the run's adaptive samples go down to 1e-5 s)
         grid = np.linspace(t[0], t[-1], max(int(np.ceil((t[-1] - t[0]) / EGRESS_STEP_S)), 1) + 1)
-        t, e, v = grid, np.interp(grid, t, e), np.interp(grid, t, v)
-        eta = veh.motor_efficiency
+        t, e, v, w_shaft = grid, np.interp(grid, t, e), np.interp(grid, t, v), np.interp(grid, t, w_shaft)
         t_start = self.t
         for i in range(t.size - 1):
             dt = float(t[i + 1] - t[i])
@@ -464,8 +467,9 @@ class Powertrain:
                     f"egress segment {problem.name}: at t = {t[i] - t[0]:.2f} s of the climb the motor needs "
                     f"{p_el / 1e3:.2f} kW but the battery (SOC {self.soc:.3f}, discharge limit "
                     f"{veh.battery_discharge_power_kw:g} kW) and the generator give {supply / 1e3:.2f} kW")
-            self.ledger.egress_shaft_J += p_el * eta * dt
-            self.ledger.motor_loss_J += p_el * (1.0 - eta) * dt
+            shaft_J = float(w_shaft[i + 1] - w_shaft[i])
+            self.ledger.egress_shaft_J += shaft_J
+            self.ledger.motor_loss_J += p_el * dt - shaft_J
             self._electrical(p_el, dt)
             self.t += dt
             self.ledger.record(v=float(v[i + 1]), v_target=float(v[i + 1]))

@@ -134,6 +134,7 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
     veh = effective_vehicle(Vehicle.from_vector(p), options)
     angle = p[len(NAMES)]
     out = _forces(phase, x[0], x[1], u, veh, angle, options, eps)
+    out["P_shaft"] = u[2] + 0.0 * x[1]
     if options.motor_losses == "map":
         out["P_electric"] = u[2] + motor.loss_W(u[3], u[4], veh)  # motor and inverter losses at (T, omega)
     else:

@@ -216,7 +216,7 @@ def test_friction_boundary_matches_the_static_traction_balance(tmp_path):
     problem = load_problem(str(problem_file)).with_values({"friction": 0.5})
     p = parameter_vector(problem.vehicle(), problem)
     land = egress_phase("land", problem.options(), float(problem.solver["smoothing"]))
-    y = dict(zip(land.output_names, np.asarray(land.outputs([5.0, 0.0, 0.0], [0.0, 0.0], p)).ravel(),
+    y = dict(zip(land.output_names, np.asarray(land.outputs([5.0, 0.0, 0.0], [0.0, 0.0, 0.0], p)).ravel(),
                  strict=True))
     mu_static = (y["F_i"] + y["F_f"]) / (y["F_traction_max"] / 0.5)
     assert row["status"].startswith("bisection")

@@ -37,9 +37,11 @@ def test_battery_current_and_step_energies():
 
 
 def test_motor_loss_map_peaks_at_the_given_efficiency_and_inverts():
-    """The default map's best efficiency inside the peak envelope is the vehicle's motor_efficiency (found here
-    by a bounded optimiser, not the grid the scale was set on); the shaft power for an electrical power
-    inverts the electrical power, motoring and regenerating; the constant option is the paper's P / eta."""
+    """The default map: at the envelope's corner (T_max at P_peak / T_max) its efficiency is the vehicle's
+    motor_corner_efficiency (the closed-form scale); its best inside the peak envelope (found here by a bounded
+    optimiser, not a grid) is a small traction PMSM drive's, 93-96 %, and the grid search reports it; the shaft
+    power for an electrical power inverts the electrical power, motoring and regenerating; the constant option
+    is the paper's P / eta."""
     from scipy.optimize import minimize
 
     veh = load_vehicle()
@@ -52,9 +54,15 @@ def test_motor_loss_map_peaks_at_the_given_efficiency_and_inverts():
 
     best = min((minimize(neg_eff, x0, bounds=[(1e-3, 1.0), (1e-3, 1.0)]) for x0 in
                 ([0.5, 0.3], [0.9, 0.5], [0.7, 0.8])), key=lambda r: r.fun)
-    assert -best.fun == pytest.approx(veh.motor_efficiency, abs=2e-4)
+    corner = p_peak / t_max
+    assert float(motor.efficiency(t_max, corner, veh)) == pytest.approx(veh.motor_corner_efficiency, rel=1e-12)
+    assert 0.93 <= -best.fun <= 0.96
+    assert motor.best_efficiency(veh)[0] == pytest.approx(-best.fun, abs=2e-4)
+    # no-load losses of a few per cent of the peak at the top speed, friction and windage about 1 %
+    k_c, k_i, k_w, c = motor.loss_coefficients(veh)
+    assert 0.02 < (k_i * w_max + k_w * w_max**3 + c) / p_peak < 0.07 and 0.005 < k_w * w_max**3 / p_peak < 0.02
     # a real drive: poorer at a tenth of the torque than at the best point, and losses at standstill only with torque
-    assert motor.efficiency(0.1 * t_max, 150.0, veh) < veh.motor_efficiency - 0.1
+    assert motor.efficiency(0.1 * t_max, 150.0, veh) < -best.fun - 0.1
     assert float(motor.electrical_power_W(0.0, 0.0, veh)) == 0.0
     for p_el, omega in ((5000.0, 200.0), (-2000.0, 300.0), (300.0, 50.0)):
         p_shaft = motor.shaft_power_W(p_el, omega, veh)
@@ -125,7 +133,7 @@ def test_range_at_constant_speed_is_the_hand_value(tmp_path):
     pt.v = v  # already at speed
     pt.drive_cycle(t, np.full(t.size, v))
     f = phases.land_forces(v, 0.0, veh, 0.0, CONSISTENT)
-    shaft = float(f["F_f"] + f["F_w"]) * v / veh.driveline_efficiency
+    shaft = float(f["F_f"] + f["F_w"]) * v / 0.975**2  # through the consistent model's two gear stages
     omega = v * veh.wheel_gear_ratio / veh.wheel_radius_m
     k_c, k_i, k_w, c = motor.loss_coefficients(veh)
     power = shaft + k_c * (shaft / omega) ** 2 + k_i * omega + k_w * omega**3 + c  # the loss map by hand
@@ -210,7 +218,7 @@ def test_optimal_ems_uses_no_more_fuel_than_a_rule_to_the_same_final_soc(rule):
 
 @pytest.mark.slow
 def test_optimal_ems_against_dynamic_programming_on_the_whole_lake_tour():
-    """A second method on the same discrete problem, the whole lake tour (four laps, 10,880 steps): backward
+    """A second method on the same discrete problem, the whole lake tour (four laps, 10,884 steps): backward
     DP on an SOC grid. Its policy, a restriction of the NLP's controls, needs at least the NLP's fuel and
     comes within 1 % of it at 401 x 41 (measured 0.07 %; 0.05 % at 801 x 41), from 7 % at 201 x 41: it
     converges to the NLP from above. (With infeasible grid points at infinite cost it gave 115.8 kg on
@@ -219,7 +227,7 @@ def test_optimal_ems_against_dynamic_programming_on_the_whole_lake_tour():
 
     veh = load_vehicle()
     dt, p_motor = mission_demand(load_mission("lake_tour"), veh, CONSISTENT)
-    assert dt.size == 10880
+    assert dt.size == 10884  # four laps; each egress of 7.80 s in steps of at most EGRESS_STEP_S
     nlp = solve_optimal_ems(dt, p_motor, veh)
     coarse, _ = dynamic_programming(dt, p_motor, veh, None, n_soc=201, n_power=41)
     fine, sched = dynamic_programming(dt, p_motor, veh, None, n_soc=401, n_power=41)
@@ -361,7 +369,7 @@ def test_the_optimal_ems_on_a_small_pack_and_when_nothing_can_do_it(tmp_path):
     assert bad.returncode == 3, bad.stderr
     assert bad.stderr.strip().splitlines() == [
         "hepsopt: error: infeasible: final SOC 0.9: the generator at its 1 kW rating whenever the battery can "
-        "take it reaches only SOC 0.3307 by the end"]
+        "take it reaches only SOC 0.4150 by the end"]
 
 
 def test_an_optimal_egress_segment_draws_the_optimal_climbs_energy(tmp_path):
@@ -411,7 +419,7 @@ def test_the_optimal_ems_on_the_range_sizings_own_design():
     veh = design_vehicle(load_range_sizing("size_range"), load_vehicle(), 5.469177767650343, 1.9326167959750333)
     mission = load_mission("lake_tour")
     with pytest.raises(InfeasibleError, match=r"^infeasible: final SOC 0.8: the generator at its 1.93262 kW rating "
-                                              r"whenever the battery can take it reaches only SOC 0.46"):
+                                              r"whenever the battery can take it reaches only SOC 0.606"):
         optimal_mission(mission, veh, CONSISTENT)
     pt, sol = optimal_mission(mission, veh, CONSISTENT, soc_final=0.4)
     m = mission_summary(pt)

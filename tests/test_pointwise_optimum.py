@@ -3,9 +3,10 @@
 Along a one-dimensional path with s' = v, v' = a(s, v, u) and static limits on u, the control that
 maximises a at every (s, v) reaches every s at the highest speed any control can (comparison of the
 ODEs v dv/ds = a), so integrating it forward gives the minimum time. At each right-hand side the
-propeller torque is searched on a grid (with a parabola through the best three), the wheel torque set
-to the largest the torque, power and traction limits leave; the optimiser must come out no faster and
-not much slower.
+free control is searched on a grid zoomed five times (afloat the propeller's torque; aground, with one
+motor, the wheel clutch's slip, which sets the motor's speed and the propeller's torque), the wheel torque
+set to the largest the one envelope and the traction limit leave; the optimiser must come out no faster
+and not much slower.
 """
 
 from pathlib import Path
@@ -15,51 +16,62 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hepsopt.egress import EgressSolver, parameter_vector
+from hepsopt.physics.model_vehicle import effective_vehicle
 from hepsopt.problems import load_problem
 
 GRID, ZOOMS = 41, 5
 
 
-def _allocations(mp, x, t_p, p, veh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per T_prop: the controls [T_wheel, T_prop] with the largest wheel torque the limits leave, the
-    acceleration (-inf where a limit is broken) and xdot."""
-    xs = np.tile(np.asarray(x, float)[:, None], t_p.size)
-    y = dict(zip(mp.output_names, np.asarray(mp.outputs(xs, np.vstack([0 * t_p, t_p]), p)), strict=True))
-    cap = np.minimum(veh.max_torque_nm - t_p, (veh.peak_power_W - t_p * y["omega_prop"]) / y["omega_wheel"])
-    if mp.name == "water":
-        cap = 0.0 * t_p
-    else:
-        cap = np.minimum(cap, y["F_traction_max"] * veh.wheel_radius_m
-                         / (veh.wheel_gear_ratio * veh.driveline_efficiency))
-    u = np.vstack([np.maximum(cap, 0.0), t_p])
-    xdot = np.asarray(mp.ocp.dynamics(xs, u, p))
+def _allocations(mp, x, knob, p, veh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per value of the free knob, the controls with the largest push the limits leave, the acceleration (-inf
+    where a limit is broken) and xdot. One motor: afloat the knob is the propeller's torque (the wheels are
+    declutched); aground it is the wheel clutch's slip, which sets the motor's speed and with it the propeller's
+    torque, and the wheels take the largest torque the one envelope at that speed and the traction limit leave."""
+    xs = np.tile(np.asarray(x, float)[:, None], knob.size)
+    zero = 0.0 * knob
     tol = 1 + 1e-12
-    feasible = ((u[0] + t_p <= veh.max_torque_nm * tol)
-                & (u[0] * y["omega_wheel"] + t_p * y["omega_prop"] <= veh.peak_power_W * tol)
-                & (y["omega_prop"] <= veh.max_speed_rad_s * tol) & (y["omega_wheel"] <= veh.max_speed_rad_s * tol))
+    if mp.name == "water":
+        u = np.vstack([zero, knob, zero])
+        y = dict(zip(mp.output_names, np.asarray(mp.outputs(xs, u, p)), strict=True))
+        feasible = ((knob <= veh.max_torque_nm * tol) & (knob * y["omega_motor"] <= veh.peak_power_W * tol)
+                    & (y["omega_motor"] <= veh.max_speed_rad_s * tol))
+    else:
+        y = dict(zip(mp.output_names, np.asarray(mp.outputs(xs, np.vstack([zero, zero, knob]), p)), strict=True))
+        omega, t_prop = y["omega_motor"], y["T_prop"]
+        envelope = np.minimum(veh.max_torque_nm, veh.peak_power_W / np.maximum(omega, 1e-3))
+        grip = y["F_traction_max"] * veh.wheel_radius_m / (veh.wheel_gear_ratio * veh.driveline_efficiency)
+        t_wheel = np.minimum(envelope - t_prop, grip)
+        feasible = (t_wheel >= 0.0) & (omega <= veh.max_speed_rad_s * tol)
+        u = np.vstack([np.maximum(t_wheel, 0.0), zero, knob])
+    xdot = np.asarray(mp.ocp.dynamics(xs, u, p))
     return u, np.where(feasible, xdot[1], -np.inf), xdot
 
 
 def _best_acceleration(mp, x, p, veh) -> np.ndarray:
-    """xdot under the best allocation at state x: the propeller torque by a grid zoomed 5 times
-    (resolution 63 N*m / 40^5), since the best is often at a kink where the binding limit changes; on the ramp
-    too, where the propeller still dips until it is clear of the water."""
-    lo, hi = 0.0, veh.max_torque_nm
+    """xdot under the best allocation at state x: the knob by a grid zoomed 5 times, since the best is often at
+    a kink where the binding limit changes (afloat the propeller's torque up to T_max; aground the slip up to
+    the top speed, on the ramp too, where the propeller still dips until it is clear of the water)."""
+    lo = 0.0
+    if mp.name == "water":
+        hi = veh.max_torque_nm
+    else:
+        hi = max(veh.max_speed_rad_s - x[1] * veh.wheel_gear_ratio / veh.wheel_radius_m, 0.0)
+    top = hi
     best = None
     for _ in range(ZOOMS):
-        t_p = np.linspace(lo, hi, GRID)
-        _, acc, xdot = _allocations(mp, x, t_p, p, veh)
+        knob = np.linspace(lo, hi, GRID)
+        _, acc, xdot = _allocations(mp, x, knob, p, veh)
         i = int(np.argmax(acc))
         best = xdot[:, i]
-        step = t_p[1] - t_p[0]
-        lo, hi = max(t_p[i] - step, 0.0), min(t_p[i] + step, veh.max_torque_nm)
+        step = knob[1] - knob[0]
+        lo, hi = max(knob[i] - step, 0.0), min(knob[i] + step, top)
     return best
 
 
 def pointwise_min_time(problem) -> float:
     solver = EgressSolver(problem)
-    veh = problem.vehicle()
-    p = parameter_vector(veh, problem)
+    p = parameter_vector(problem.vehicle(), problem)
+    veh = effective_vehicle(problem.vehicle(), solver.options)  # the consistent model's gears and water
     start, ends = solver._start_end(p)
     x0 = np.array([float(start), problem.parameters["start_speed_m_s"], 0.0])
     total = 0.0
@@ -82,29 +94,34 @@ def reference() -> float:
 
 
 @pytest.mark.slow
-def test_min_time_transition_is_within_2e4_of_the_pointwise_optimum(reference):
+def test_min_time_transition_is_near_the_pointwise_optimum(reference):
+    """One motor: on the slipway the best slip of the wheel clutch jumps, where the propeller's push at its own
+    speed falls below the push at the envelope's corner (full torque and full power at once), from the
+    propeller's speed to the corner's. A collocation control is continuous inside an interval, so the jump sits
+    at an interval boundary, which the first mesh puts where the envelope law's slip jumps and the refinement,
+    warm-started, keeps: on the shipped [10, 4] mesh the optimiser is 1.1e-3 slower than the pointwise optimum
+    (measured; 2.2e-3 with a uniform first mesh), never faster, and never slower than the envelope law."""
     problem = load_problem("paper_transition")
     res = EgressSolver(problem).solve(problem.vehicle())
-    # no faster than the best any control can do; slower by what the control polynomials lose at the two
-    # corners of the optimal control (traction handing over to power, the switch to wheels only): 5e-5
     assert res.final_time_s >= reference * (1 - 2e-6)
-    assert res.final_time_s == pytest.approx(reference, rel=2e-4)
-    assert reference < res.envelope_time_s * (1 - 0.01)  # the paper's envelope law is 1.8 % slower
+    assert res.final_time_s <= reference * (1 + 1.5e-3)
+    assert res.final_time_s <= res.envelope_time_s * (1 + 1e-6)
+    assert reference < res.envelope_time_s  # the law tries a few motor speeds; the pointwise search all of them
 
 
 @pytest.mark.slow
-def test_refining_the_corners_of_the_control_closes_the_gap(reference, tmp_path):
-    """With ``corner_resolution`` the intervals where a limit starts or stops binding are halved until
-    they are shorter than 0.5 % of the phase: the optimiser comes within 5e-6 of the pointwise optimum
-    (measured 1.0e-6, against 3.4e-5 without), and still not below it; the last of the 6 passes may still mark
-    corners (the traction limit's onset at the toe moves with every mesh)."""
+def test_a_first_mesh_that_resolves_the_slip_jump_closes_the_gap(reference, tmp_path):
+    """From a first mesh of [40, 6] intervals (the jump within 1.4 % of the transition) and with
+    ``corner_resolution`` (the intervals where a limit or a control bound starts or stops binding halved down to
+    0.5 % of the phase), the optimiser comes within 2e-4 of the pointwise optimum, and still not below it."""
     text = (Path(__file__).parents[1] / "problems" / "paper_transition.toml").read_text()
-    assert "max_intervals = 80" in text
+    assert "max_intervals = 80" in text and "intervals = [10, 4]" in text
     path = tmp_path / "corners.toml"
-    path.write_text(text.replace("max_intervals = 80", "max_intervals = 160\ncorner_resolution = 5e-3"))
+    path.write_text(text.replace("max_intervals = 80", "max_intervals = 160\ncorner_resolution = 5e-3")
+                    .replace("intervals = [10, 4]", "intervals = [40, 6]"))
     problem = load_problem(str(path))
     res = EgressSolver(problem).solve(problem.vehicle())
-    assert res.passes[0].corners > 0 and len(res.passes) > 2
+    assert res.passes[0].corners > 0 and len(res.passes) > 1
     assert res.verification["max_rel_error"] < 1e-4
     assert res.final_time_s >= reference * (1 - 2e-6)
-    assert res.final_time_s == pytest.approx(reference, rel=5e-6)
+    assert res.final_time_s == pytest.approx(reference, rel=2e-4)

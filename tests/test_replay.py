@@ -58,11 +58,15 @@ def test_paper_phenomena(paper_replay):
 def test_consistent_model_stalls_on_steep_slipways(vehicle):
     res = replay_paper(vehicle, CONSISTENT, scenarios=("transition",))
     n = res.numbers
-    for m in (665, 730, 795, 860):  # climbs 10 deg at every load, stalls at 18 and 20 deg
-        assert n[f"table2.u_end.m{m}.theta10"] > 1.0
+    # through the gears (0.951) the wheel force is capped at about 1570 N: it climbs 10 deg at every load (0.79 m/s
+    # at the end at 860 kg, 1.63 m/s at 665 kg) and stalls at 15, 18 and 20 deg (0.26-0.49 m up at 20 deg); with
+    # the paper's 0.9995 driveline the lightest load got up 15 deg
+    for m in (665, 730, 795, 860):
+        assert n[f"table2.u_end.m{m}.theta10"] > 0.5
+        for th in (15, 18, 20):
+            assert n[f"table2.u_end.m{m}.theta{th}"] == 0.0
         for th in (18, 20):
-            assert n[f"table2.u_end.m{m}.theta{th}"] == 0.0 and 0.3 < n[f"transition.s_stall.m{m}.theta{th}"] < 2.391
-    # 15 deg: only the lightest load gets up
-    assert n["table2.u_end.m665.theta15"] > 0.0 and n["table2.u_end.m860.theta15"] == 0.0
+            assert 0.2 < n[f"transition.s_stall.m{m}.theta{th}"] < 2.391
+    assert n["table2.u_end.m665.theta10"] > n["table2.u_end.m860.theta10"]
     # peak hydrodynamic resistance is a few hundred N, not ~1700 N
     assert n["table5.R_max.m860.theta20"] < 400.0

@@ -106,7 +106,7 @@ def test_least_power_for_a_top_speed_is_the_hand_value(tmp_path):
     assert res.status == "optimal"
     veh = load_vehicle()
     v = 60.0 / 3.6
-    eta = veh.driveline_efficiency
+    eta = 0.975**2  # the consistent model's two gear stages
     alpha = veh.rolling_coefficient * G * v / eta / 1e3  # kW per kg of mass
     beta = 0.5 * veh.air_density_kg_m3 * veh.drag_area_m2 * v**3 / eta / 1e3
     per_kw = 1.0 / spec.mass_model["specific_power_kw_per_kg"]

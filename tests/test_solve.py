@@ -39,6 +39,23 @@ def test_min_time_egress_is_optimal_verified_and_beats_the_envelope_law(min_time
     for out in res.outputs:
         assert np.all(out["T_motor"][1:] <= out["T_max"][1:] * (1 + 1e-6))
         assert np.all(out["P_shaft"][1:] <= out["P_max"][1:] * (1 + 1e-6))
+    # one machine, one speed: P = T omega at the one shaft speed, the envelope at that speed; afloat the motor turns
+    # with the propeller, aground with the wheels plus the wheel clutch's slip; a driven propeller never faster
+    for name, out in zip(problem.phases, res.outputs, strict=True):
+        omega = out["omega_motor"]
+        np.testing.assert_allclose(out["P_shaft"], out["T_motor"] * omega, rtol=1e-12, atol=1e-9)
+        envelope = np.minimum(vehicle.max_torque_nm, vehicle.peak_power_W / np.maximum(omega, 1e-3))
+        np.testing.assert_allclose(out["T_max"], envelope, rtol=1e-9)
+        if name == "water":
+            np.testing.assert_allclose(omega, out["omega_prop"], rtol=1e-12)
+            assert np.all(out["omega_slip"] == 0.0) and np.all(out["T_wheel"] == 0.0)
+        else:
+            np.testing.assert_allclose(omega, out["omega_wheel"] + out["omega_slip"], rtol=1e-12)
+            driven = out["T_prop"] > 1e-3
+            assert np.all(out["omega_prop"][driven] <= omega[driven] * (1 + 1e-6))
+            assert np.all(out["P_clutch_loss"] >= -1e-3)  # (the slip >= 0 within IPOPT's bound tolerance)
+    tr = res.outputs[1]
+    assert tr["omega_slip"].max() > 100.0 and tr["T_prop"].max() > 10.0  # at the toe the clutch slips to push
     # and between the points, along the polynomials (the verification's check at 41 times an interval): the
     # refinement halves the intervals that pass a limit there by more than 1e-3 of its row's scale (0.1 N*m,
     # 10 W, 1 N), so the wheels keep within 1 N of mu*N_rear (1.02 N before, 3.2e-4 of its peak) and the
@@ -90,11 +107,13 @@ def test_min_energy_uses_less_energy_than_min_time_within_the_time_bound(min_tim
 
 @pytest.mark.slow
 def test_traction_limit_binds_on_a_low_friction_ramp():
-    """mu = 0.35 on 8 deg: mu*N_rear = 1615 N is below the motor's 1648 N, so adhesion sets the climb."""
-    problem, vehicle, res, _ = solve_problem("min_time_egress", values={"friction": 0.35})
+    """mu = 0.32 on 8 deg: mu*N_rear = 1476 N is below the motor's 1571 N (T_max through the two gear stages;
+    1648 N with the paper's 0.9995), so adhesion sets the climb."""
+    problem, vehicle, res, _ = solve_problem("min_time_egress", values={"friction": 0.32})
     land = res.outputs[2]
     assert res.status == "optimal"
-    # at the foot of the ramp the propeller, still dipping, shares the motor's power with the wheels; once it is
+    # at the foot of the ramp the propeller, still dipping, shares the motor's power with the wheels (the wheel
+    # clutch slipping, so the motor turns the propeller faster than the wheels: 43 N of thrust); once it is
     # out of the water (immersion < 2 %) the climb is adhesion-limited at every collocation point but those of the
     # last interval (the last 10 ms), whose controls the time hardly needs (within 0.1 %: near the end the
     # regularisation trades a fraction of a newton; measured 0.12 % and 0.44 % at the last interval's first two
@@ -102,7 +121,7 @@ def test_traction_limit_binds_on_a_low_friction_ramp():
     # torque-limited 1648 N, so adhesion, not the motor, is what binds
     dry = np.flatnonzero(land["immersion"][:-3] < 0.02)
     dry = dry[dry > 0]
-    assert dry.size > 10 and land["thrust_net"][:dry[0]].max() > 100.0
+    assert dry.size > 10 and land["thrust_net"][:dry[0]].max() > 20.0
     np.testing.assert_allclose(land["F_wheel"][dry], land["F_traction_max"][dry], rtol=1e-3)
     assert np.median(np.abs(land["F_wheel"][dry] / land["F_traction_max"][dry] - 1)) < 1e-5
     assert land["T_wheel"][dry].max() < 0.99 * vehicle.max_torque_nm
@@ -112,7 +131,8 @@ def test_traction_limit_binds_on_a_low_friction_ramp():
     w = vehicle.weight_N
     n_rear = w * (1 - vehicle.front_axle_fraction) * math.cos(th) + w * math.sin(th) * vehicle.cg_height_m \
         / vehicle.wheelbase_m
-    assert land["F_traction_max"][-1] == pytest.approx(0.35 * n_rear, rel=1e-9)
+    assert land["F_traction_max"][-1] == pytest.approx(0.32 * n_rear, rel=1e-9)
+    assert 0.32 * n_rear < 0.975**2 * vehicle.wheel_gear_ratio * vehicle.max_torque_nm / vehicle.wheel_radius_m
 
 
 @pytest.mark.parametrize("values, limit", [({"friction": 0.2, "end_distance_m": 40.0}, "tyre adhesion"),

@@ -44,15 +44,19 @@ def test_envelope_law_derates_to_the_rating_at_the_limit_and_the_paper_does_not(
     angle = math.radians(8.0)
     hot = simulate("land", veh, model_options("consistent"), angle_rad=angle, v0=1.0, t_end=120.0)
     assert np.max(hot.states["theta"]) <= 1.0 + 1e-6
-    power = hot.outputs["P_wheel"] / veh.driveline_efficiency
+    power = hot.outputs["P_wheel"] / 0.975**2  # through the consistent model's two gear stages
     assert power[-1] == pytest.approx(veh.rated_power_kw * 1e3, rel=2e-3)
-    early = hot.t < 20.0
+    early = hot.t < 40.0  # below the corner speed until 25 s (through the gears the climb accelerates slowly)
     assert np.max(power[early]) == pytest.approx(veh.peak_power_kw * 1e3, rel=1e-6)
     paper = simulate("land", veh, model_options("paper"), angle_rad=angle, v0=1.0, t_end=120.0)
     assert np.max(paper.states["theta"]) > 1.3
     # where theta first reaches the derating band the simulated time matches the hand value of a run at the peak
     # from the time the motor first reaches its power limit (the constant-torque start heats less)
-    assert hot.t[np.argmax(hot.states["theta"] >= 1 - thermal.DERATING_BAND)] > 20.0
+    t_peak = hot.t[np.argmax(power >= veh.peak_power_kw * 1e3 * (1 - 1e-6))]
+    theta_peak = float(np.interp(t_peak, hot.t, hot.states["theta"]))
+    r2, limit = (veh.peak_power_kw / veh.rated_power_kw) ** 2, 1 - thermal.DERATING_BAND
+    hand = t_peak + veh.winding_time_constant_s * math.log((r2 - theta_peak) / (r2 - limit))
+    assert hot.t[np.argmax(hot.states["theta"] >= limit)] == pytest.approx(hand, rel=2e-3)
 
 
 @pytest.mark.slow
