@@ -19,8 +19,18 @@ _LAZY = {"run_doe": "api", "solve_problem": "api", "EgressSolver": "egress", "So
          "Problem": "problems", "load_problem": "problems", "Vehicle": "vehicle",
          "load_vehicle": "vehicle", "Sizer": "sizing", "size": "sizing", "load_sizing": "sizing_spec"}
 
-# eager: the function's name is its module's, and the function must win over the submodule attribute
-from .simulate import simulate  # noqa: E402
+# eager: the function's name is its module's, and the function must win over the submodule attribute. This is
+# the package's one heavy import (CasADi); a Ctrl-C during it, under ``python -m hepsopt`` (argv[0] is "-m" while
+# the package loads), is the command's "interrupted" and exit 130, not a traceback
+try:
+    from .simulate import simulate  # noqa: E402
+except KeyboardInterrupt:
+    import sys as _sys
+
+    if _sys.argv[:1] == ["-m"]:
+        print("hepsopt: interrupted", file=_sys.stderr)
+        raise SystemExit(130) from None
+    raise
 
 
 def __getattr__(name: str):  # noqa: ANN202

@@ -232,9 +232,12 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
     folder, rep, boundary = run_doe("min_time_egress", vary, workers=1, out=tmp_path / "o", progress=False,
                                     boundary=False)
     rows = {json.dumps(json.loads(k)): (s, t) for k, s, t in _db_rows(folder)}
-    assert len(rows) == 4 and rep.counts == {"optimal": 3, "infeasible": 1}
-    # 10 deg with mu = 0.2: mu*N_rear is below the grade force on the ramp
-    assert rows[point_key({"slipway_angle_deg": 10.0, "friction": 0.2})][0] == "infeasible"
+    assert len(rows) == 4 and rep.counts == {"optimal": 2, "infeasible": 2}
+    # mu = 0.2: mu*N_rear (923 N at 8 deg) is below the grade force on the ramp (1341 N at 8 deg), and one motor
+    # drives the propeller only while the wheel clutch slips: neither angle gets up the 6 m (8 deg did with the
+    # paper's two speeds, the propeller pushing at its own speed on the ramp)
+    for angle in (8.0, 10.0):
+        assert rows[point_key({"slipway_angle_deg": angle, "friction": 0.2})][0] == "infeasible"
     for angle, mu in ((8.0, 0.6), (10.0, 0.6)):
         _, _, single, _ = solve_problem("min_time_egress", values={"slipway_angle_deg": angle, "friction": mu})
         status, t = rows[point_key({"slipway_angle_deg": angle, "friction": mu})]
@@ -245,7 +248,7 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
         solvers = [r["solver"] for r in store.rows() if r["status"] == "optimal"]
     assert ver and max(ver) < 1e-4
     # each point records its linear solver and IPOPT attempts (results.csv shows them)
-    assert len(solvers) == 3 and all(s["used"] == ["mumps"] and s["attempts"] >= 1 for s in solvers)
+    assert len(solvers) == 2 and all(s["used"] == ["mumps"] and s["attempts"] >= 1 for s in solvers)
     # a warm-started sweep is another configuration: refused in this folder, and its answers are within the
     # spread of the NLP's local optima of the single solves (measured 3.7e-4 at 10 deg, mu 0.6: the warm start
     # from the neighbour lands on another optimum, slower), not to 1e-6

@@ -117,7 +117,7 @@ def test_infeasible_requests_exit_3(tmp_path):
     the least time (it was exit 0 with the bound ignored), a crossing faster than the motor allows, a
     final SOC no schedule can reach."""
     line = _one_line(_cli("solve", "min_time_egress", "--set", "max_time_s=1", "--out", str(tmp_path / "s")), 3,
-                     "infeasible: the fastest climb takes 7.362 s, more than max_time_s = 1 s")
+                     "infeasible: the fastest climb takes 7.788 s, more than max_time_s = 1 s")
     assert line
     fast = _mission(tmp_path, "fast", '[[segments]]\nkind = "water"\ndistance_km = 1\nspeed_kmh = 29\n')
     _one_line(_cli("mission", str(fast), "--out", str(tmp_path / "m")), 3, "infeasible: water speed 29 km/h needs")
@@ -256,13 +256,14 @@ def test_retry_failed_retries_the_timed_out_bisections_too(tmp_path):
 @pytest.mark.slow
 def test_a_sizing_requirement_no_design_can_meet_is_found_in_seconds(tmp_path):
     """`size size_egress_motor --set slipway.max_time_s=0.5`: before the co-design NLP (which took 960 s and
-    2 GB to find it), the least slipway time any design within the bounds reaches (1.22 s measured) is above
+    2 GB to find it), the least slipway time any design within the bounds reaches (1.32 s measured with one
+    motor; 1.22 s with the paper's two speeds) is above
     the limit: exit 3 naming the requirement, progress on the way, sizing.json written."""
     t0 = time.perf_counter()
     r = _cli("size", "size_egress_motor", "--no-grid", "--set", "slipway.max_time_s=0.5", "--out", str(tmp_path / "z"))
     assert time.perf_counter() - t0 < 120
     line = _one_line(r, 3, "infeasible: requirement 'slipway' needs 0.5 s, but the least time any design within "
-                           "the bounds reaches is 1.2")
+                           "the bounds reaches is 1.3")
     assert "widen the design bounds or relax the requirement" in line
     assert "size: requirement 'slipway': " in r.stderr  # progress
     assert json.loads((tmp_path / "z" / "sizing.json").read_text())["status"] == "infeasible"
@@ -308,7 +309,8 @@ def test_summary_writes_an_axle_that_lifts_off_as_no_load(tmp_path):
 
 def test_the_shipped_problem_comments_state_their_numbers():
     """lake_tour.toml names the friction its egress climbs on (the vehicle's, 0.7: it said 0.4), and
-    min_energy_egress.toml the least time of its climb (7.362 s: it said 7.30 s), solved here."""
+    min_energy_egress.toml the least time of its climb (7.788 s with one motor; 7.362 s with the paper's two
+    speeds, and it said 7.30 s before that), solved here."""
     import re
 
     from hepsopt.api import solve_problem

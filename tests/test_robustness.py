@@ -182,25 +182,26 @@ def test_retry_failed_runs_the_failed_points_again(tmp_path):
 
 def test_the_timeout_counts_the_solver_not_the_nlp_build(tmp_path, monkeypatch):
     """A worker's first point builds its NLPs; the limit applies to the solver's time alone. The build is
-    made 2 s slower, the limit set to 1.5 s: the point is solved, not timed out."""
+    made 8 s slower, the limit set to 6 s (the solve takes 1-2.5 s on a loaded machine): the point is solved, not
+    timed out."""
     from hepsopt.doe import point as doe
     from hepsopt.egress import EgressSolver
 
     build = EgressSolver._build
 
     def slow_build(self, meshes):
-        time.sleep(2.0)
-        return build(self, meshes) + 2.0
+        time.sleep(8.0)
+        return build(self, meshes) + 8.0
 
     monkeypatch.setattr(EgressSolver, "_build", slow_build)
     path = str(find_problem("paper_transition"))
     point = {"slipway_angle_deg": 10.0}
     doe._STATE.solvers.clear()
-    res = run_point(SweepConfig(path, timeout_s=1.5), point, [0.0])
+    res = run_point(SweepConfig(path, timeout_s=6.0), point, [0.0])
     doe._STATE.solvers.clear()
-    assert res.metrics["build_s"] > 2.0 and res.metrics["total_s"] > 2.0
+    assert res.metrics["build_s"] > 8.0 and res.metrics["total_s"] > 8.0
     assert res.status == "optimal", res.message
-    assert res.metrics["solve_s"] < 1.5
+    assert res.metrics["solve_s"] < 6.0
 
 
 # --- outputs -----------------------------------------------------------------------------------------------
