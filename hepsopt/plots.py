@@ -194,6 +194,13 @@ def _solution_motion(outputs: list[dict], phase_names: tuple[str, ...], out: Pat
                    left=0.07, right=0.98, bottom=0.08, top=0.93, wspace=0.2, hspace=0.25)
 
 
+def _broken_at_jumps(rpm: np.ndarray, torque: np.ndarray, jump_rpm: float = 300.0) -> tuple[np.ndarray, np.ndarray]:
+    """The operating line with a gap (NaN) where the motor's speed jumps between two samples (a clutch
+    engaging: the rotor's inertia is not modelled), so no line is drawn through the torque-speed plane there."""
+    cut = np.flatnonzero(np.abs(np.diff(rpm)) > jump_rpm) + 1
+    return np.insert(rpm, cut, np.nan), np.insert(torque, cut, np.nan)
+
+
 def _solution_motor(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(14, 4.2))
     for name, o, c in _each(outputs, phase_names):
@@ -202,7 +209,8 @@ def _solution_motor(outputs: list[dict], phase_names: tuple[str, ...], out: Path
         a1.plot(o["t"], o["T_max"], color="k", lw=0.8)
         a2.plot(o["t"], o["P_shaft"] / 1e3, color=c, label=name)
         a2.plot(o["t"], o["P_max"] / 1e3, color="k", lw=0.8)
-        a3.plot(_motor_speed(name, o) * 60 / (2 * np.pi), o["T_motor"], color=c, lw=2.2, label=name, zorder=3)
+        rpm, torque = _broken_at_jumps(_motor_speed(name, o) * 60 / (2 * np.pi), np.asarray(o["T_motor"], float))
+        a3.plot(rpm, torque, color=c, lw=2.2, label=name, zorder=3)
     rpm, torque = motor_envelope(outputs, phase_names)
     a3.plot(rpm, torque, color="0.35", ls="--", lw=1.0, label="envelope min(T_max, P_max/w)", zorder=2)
     a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
