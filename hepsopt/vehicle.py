@@ -79,9 +79,11 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
         ("motor_copper_loss_share", "motor", "-", 0.0, 1.0,
          "assumed: copper dominates a PMSM's loss at full torque (Roshandel et al., Energies 14, 2021)",
          "share of the copper loss k_c T^2 in the motor-inverter loss at the envelope's corner (motor_losses = map)"),
-        ("motor_iron_loss_share", "motor", "-", 0.0, 1.0, "assumed: iron loss about a quarter at the corner",
+        ("motor_iron_loss_share", "motor", "-", 0.0, 1.0,
+         "assumed: 8 % of the corner's loss (with the constant: a no-load loss at the top speed of 5.9 % of the peak)",
          "share of the iron loss k_i omega at the corner"),
-        ("motor_windage_loss_share", "motor", "-", 0.0, 1.0, "assumed: friction and windage a few per cent",
+        ("motor_windage_loss_share", "motor", "-", 0.0, 1.0,
+         "assumed: friction and windage about 1 % of the peak at the top speed",
          "share of the windage loss k_w omega^3 at the corner (the constant inverter loss takes the rest)"),
         ("winding_time_constant_s", "motor", "s", 5.0, 3600.0,
          "assumed: the winding of a small traction PMSM, 30-120 s; with the initial temperature below, the "

@@ -81,8 +81,9 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
               "sea (1026.0 kg/m3, 1.1892e-6 m2/s)"),
     "drivetrain": (("paper", "single_motor"),
                    "the paper's two torques summed at two speeds (wheels and propeller each at its own motor-side "
-                   "speed: not one machine) or one motor, one shaft speed: the wheels geared to it wherever they "
-                   "grip, the propeller through a slipping clutch (docs/drivetrain.md)"),
+                   "speed: not one machine) or one motor, one shaft speed: the wheels through a friction clutch "
+                   "(open afloat, slipping or locked aground), the propeller locked where the motor drives it and "
+                   "freewheeling where it would brake (docs/drivetrain.md)"),
 }
 #: options that take a free value rather than one of a list: name -> description
 FREE: dict[str, str] = {"resistance_table": "CSV of speed_m_s (or speed_kmh) and resistance_N at the design "
