@@ -379,8 +379,7 @@ class EgressSolver:
                              run.final_time_s if problem.objective == "time"
                              else float(run.trajectories[-1].states["E_batt"][-1]))
         if self.transcription is None:
-            degree = int(problem.mesh["degree"])
-            timing["build_s"] += self._build([Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]])
+            timing["build_s"] += self._build(self._initial_meshes(problem))
             assert self.transcription is not None
             self._cache = TranscriptionCache(self.transcription.ocp, self._ipopt())
             self._cache.add(self.transcription)
@@ -509,14 +508,19 @@ class EgressSolver:
         assert run is not None
         return Solution([self._phase_from_guess(k, run, p) for k in range(len(self.phases))]), None
 
+    def _initial_meshes(self, problem: Problem | None = None) -> list[Mesh]:
+        """A problem's first meshes (default this solver's): uniform, ``[mesh] intervals`` per phase of ``degree``."""
+        problem = problem or self.problem
+        degree = int(problem.mesh["degree"])
+        return [Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]]
+
     def _aligned_meshes(self, run: EnvelopeRun, p: np.ndarray) -> list[Mesh]:
         """The problem's initial meshes with, in each phase, the interior boundary nearest to each jump of the
         envelope law's wheel-clutch slip (more than :data:`SLIP_JUMP_RAD_S` between two samples) moved onto it.
         One motor's optimal slip jumps where the propeller's push at its own speed falls below the push at the
         envelope's corner; the collocation keeps the branch each interval starts on (tests/test_pointwise_optimum)."""
         meshes = []
-        for k, traj in enumerate(run.trajectories):
-            mesh = Mesh.uniform(int(self.problem.mesh["intervals"][k]), int(self.problem.mesh["degree"]))
+        for k, (mesh, traj) in enumerate(zip(self._initial_meshes(), run.trajectories, strict=True)):
             t = traj.t - traj.t[0]
             if mesh.intervals < 2 or t[-1] <= 0.0:
                 meshes.append(mesh)
@@ -581,7 +585,6 @@ class EgressSolver:
             veh = egress_phases.phase_vehicle(mp.name, p)
             size = {"torque": float(np.max(out["T_max"])), "power": float(np.max(out["P_max"])),
                     "prop_speed": veh.max_speed_rad_s, "wheel_speed": veh.max_speed_rad_s,
-                    "clutch": float(np.max(out["T_max"])),
                     "traction": max(float(np.max(out.get("F_traction_max", 0.0))), 1.0),
                     "front_load": veh.weight_N}
             for r, name in enumerate(mp.ocp.path_names):

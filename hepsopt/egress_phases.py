@@ -34,7 +34,7 @@ from .ocp.multiphase import Phase
 from .physics import propeller, slipway
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import DRIVETRAIN_RANGES, wheel_force_from_torque, wheel_motor_speed
+from .physics.powertrain import DRIVETRAIN_RANGES, envelope_torque, wheel_force_from_torque, wheel_motor_speed
 from .physics.smooth import smax, smin
 from .simulate import LAW_STATES, phase_functions, thermal_vehicle
 from .vehicle import NAMES, Vehicle
@@ -64,7 +64,7 @@ _SRC = NAMES.index("slipway_rolling_coefficient")
 
 def split_parameters(p: Any, options: ModelOptions | None = None) -> tuple[Vehicle, Any, dict[str, Any]]:
     """(vehicle, slipway angle rad, problem parameters) of an NLP parameter vector; with ``options``, the vehicle
-    as the model sees it (:func:`hepsopt.physics.powertrain.effective_vehicle`)."""
+    as the model sees it (:func:`hepsopt.physics.model_vehicle.effective_vehicle`)."""
     veh = Vehicle.from_vector(p)
     if options is not None:
         veh = effective_vehicle(veh, options)
@@ -188,11 +188,6 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
             "T_prop": t_prop + 0.0 * v, "P_clutch_loss": clutch_loss}
 
 
-def motor_torque_limit(omega_motor: Any, veh: Any) -> Any:
-    """The motor's torque envelope at its speed (N*m): min(T_max, P_max / omega), the one curve of one rotor."""
-    return smin(veh.max_torque_nm, veh.peak_power_W / smax(omega_motor, 1e-3))
-
-
 @dataclass
 class EgressPhase:
     """An egress phase: the generic OCP phase plus the Functions that report and replay it.
@@ -285,7 +280,7 @@ def _single_motor_split(phase: str, x: Any, veh: Any, angle: Any, options: Model
     speeds = [smax(omega_w + share * (omega_full - omega_w), omega_w) for share in SLIP_SHARES]
     for omega_m in (*speeds, smax(corner, omega_w)):
         t_prop = propeller.torque_from_speed(ground_propeller_speed(v, omega_m, veh), v, veh) / (eta * g_w)
-        t_w = smax(smin(t_grip, motor_torque_limit(omega_m, veh) - t_prop), 0.0)
+        t_w = smax(smin(t_grip, envelope_torque(omega_m, veh.max_torque_nm, veh.peak_power_W) - t_prop), 0.0)
         u = ca.vertcat(t_w, 0.0, omega_m - omega_w)
         if best is None:
             best = u
@@ -326,7 +321,6 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     prop_driven = phase != "land" or prop_on_land
     if prop_driven and (phase == "water" or not one_shaft):
         g.append(("prop_speed", (prop["omega_prop"] - w_max) / _SPEED, -np.inf))
-
     if phase != "water":
         g.append(("wheel_speed", (prop["omega_motor"] - w_max) / _SPEED, -np.inf))
         if options.traction_limit == "on":
@@ -338,7 +332,7 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
              **{k: prop[k] for k in ("T_prop", "T_motor", "omega_motor", "omega_wheel", "omega_prop", "n_prop",
                                      "immersion", "P_clutch_loss")},
              "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"],
-             "T_max": motor_torque_limit(prop["omega_motor"], veh) if one_shaft else t_max, "P_max": p_max,
+             "T_max": envelope_torque(prop["omega_motor"], t_max, p_max) if one_shaft else t_max, "P_max": p_max,
              "P_batt": smax(forces["P_electric"], 0.0, eps)}
     if phase != "water" and not one_shaft and prop_driven:
         # the paper's two speeds: where the propeller takes torque, its motor-side speed over the wheels'

@@ -25,6 +25,7 @@ from .ocp import compiled
 from .physics import motor, thermal, validity
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
+from .physics.powertrain import wheel_motor_speed
 from .physics.smooth import smax
 from .vehicle import NAMES, Vehicle
 
@@ -113,7 +114,7 @@ def _envelope(phase: str, s: Any, v: Any, veh: Any, angle: Any, options: ModelOp
         force = phases.land_envelope(v, veh, angle, options)
     else:
         force = phases.transition_envelope(s, v, veh, angle, options)
-    omega = smax(v, 0.0) * veh.wheel_gear_ratio / veh.wheel_radius_m
+    omega = wheel_motor_speed(smax(v, 0.0), veh.wheel_gear_ratio, veh.wheel_radius_m)
     torque = force * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio)
     return [force, 0.0, force * smax(v, 0.0) / eta, torque, omega]
 

@@ -55,11 +55,6 @@ def loss_coefficients(vehicle: Any) -> tuple[Any, Any, Any, Any]:
     return (a_c * corner_loss / t_max**2, a_i * corner_loss / base, a_w * corner_loss / base**3, a_0 * corner_loss)
 
 
-def copper_loss_W(torque_nm: Any, vehicle: Any) -> Any:  # noqa: N802
-    """The copper loss k_c T^2 (W) at a torque (N*m): the winding's heat."""
-    return loss_coefficients(vehicle)[0] * torque_nm**2
-
-
 def loss_W(torque_nm: Any, omega_rad_s: Any, vehicle: Any) -> Any:  # noqa: N802
     """Motor and inverter loss (W) at a torque (N*m, either sign) and a speed (rad/s, >= 0)."""
     k_c, k_i, k_w, c = loss_coefficients(vehicle)

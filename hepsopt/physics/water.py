@@ -292,8 +292,6 @@ def hull_form_ratios(h: HullForm, speed: Any, gravity: Any = 9.81) -> dict[str, 
 #: ITTC Recommended Procedure 7.5-02-01-03 (2011), "Fresh water and seawater properties", at 15 C and
 #: 101.325 kPa, seawater of absolute salinity 35.16504 g/kg: name -> (density kg/m3, kinematic viscosity m2/s)
 WATER_PROPERTIES: dict[str, tuple[float, float]] = {"fresh": (999.1026, 1.1386e-6), "sea": (1026.0210, 1.1892e-6)}
-#: the temperature (C) of :data:`WATER_PROPERTIES`
-WATER_TEMPERATURE_C = 15.0
 
 
 def design_draft_m(vehicle: Any) -> Any:
