@@ -243,12 +243,14 @@ def cmd_size(args: argparse.Namespace) -> int:
 def cmd_mission(args: argparse.Namespace) -> int:
     from .hybrid import load_mission, mission_summary, run_mission
     from .mission_report import plot_mission, write_mission
-    from .physics.options import model_options
+    from .physics.options import CHOICES, model_options
     from .vehicle import load_vehicle
 
     mission = load_mission(args.mission)
-    vehicle = load_vehicle(args.vehicle or mission.vehicle_path, _parse_sets(args.set))
-    options = model_options(args.model or mission.model)
+    sets = _parse_sets(args.set)
+    choices = {k: str(v) for k, v in sets.items() if k in CHOICES}
+    vehicle = load_vehicle(args.vehicle or mission.vehicle_path, {k: v for k, v in sets.items() if k not in choices})
+    options = model_options(args.model or mission.model).replace(**choices)
     ems = args.ems or mission.ems
     out = _out_dir(args, "mission", f"{mission.name}_{ems}")
     _note_vehicle(args.vehicle or mission.vehicle_path)

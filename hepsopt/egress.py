@@ -33,7 +33,7 @@ from .ocp.refine import (
 )
 from .ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from .ocp.solution import PhaseSolution, Solution
-from .physics import slipway, thermal, validity
+from .physics import battery, slipway, thermal, validity
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
 from .physics.powertrain import wheel_force_from_torque
@@ -93,6 +93,27 @@ class SolveResult:
     solver: dict[str, Any] = field(default_factory=dict)
     #: the physical limits the model preset leaves unenforced that the solution exceeds (:func:`limits_exceeded`)
     limits_exceeded: list[dict[str, Any]] = field(default_factory=list)
+    #: with ``egress_battery = rint``, the pack over the climb (:func:`pack_balance`); else empty
+    battery: dict[str, float] = field(default_factory=dict)
+
+
+def pack_balance(sol: Solution, states: tuple[str, ...], p: np.ndarray) -> dict[str, float]:
+    """The pack over a solved egress with its SOC as a state (J, -): the SOC at the start and the end, the
+    chemical energy it gave up (:func:`hepsopt.physics.battery.chemical_energy_J`), the terminal energy (the
+    bus's, the state E_batt, less the generator's constant output times the time), the generator's energy and
+    the R I^2 loss, their difference (so chemical = terminal + loss by construction; the loss is checked
+    against the integral of R I^2 in the tests). Empty without the SOC."""
+    if egress_phases.SOC not in states:
+        return {}
+    i = states.index(egress_phases.SOC)
+    veh = Vehicle.from_vector(p[:len(NAMES)])
+    gen_w = float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("generator_output_W")])
+    soc0, soc1 = float(sol.phases[0].x[i, 0]), float(sol.phases[-1].x[i, -1])
+    chem = float(battery.chemical_energy_J(soc0, soc1, veh))
+    generator_j = gen_w * sol.final_time
+    terminal = float(sol.phases[-1].x[2, -1]) - generator_j
+    return {"soc_start": soc0, "soc_end": soc1, "chemical_J": chem, "terminal_J": terminal,
+            "generator_J": generator_j, "loss_J": chem - terminal}
 
 
 def limits_exceeded(outputs: list[dict[str, np.ndarray]], phase_names: tuple[str, ...], options: ModelOptions
@@ -131,13 +152,36 @@ def add_winding(outputs: list[dict[str, np.ndarray]], vehicle: Vehicle) -> None:
 
 
 def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle, p: np.ndarray) -> Solution | None:
-    """A guess without the winding temperature, given it (integrated along it) for a solver whose phases carry it."""
+    """A guess without the winding temperature, given it (integrated along it) for a solver whose phases carry it
+    (inserted after :data:`hepsopt.egress_phases.STATES`, before the SOC)."""
     if guess is None or guess.phases[0].x.shape[0] == len(solver.states):
         return guess
-    outputs = [solver.phase_outputs(k, guess, p, states=egress_phases.STATES) for k in range(len(guess.phases))]
+    states = guess.phases[0].state_names
+    outputs = [solver.phase_outputs(k, guess, p, states=states) for k in range(len(guess.phases))]
     add_winding(outputs, vehicle)
-    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x, o["theta"]]), state_names=solver.states)
+    n = len(egress_phases.STATES)
+    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x[:n], o["theta"], ph.x[n:]]), state_names=solver.states)
                      for ph, o in zip(guess.phases, outputs, strict=True)])
+
+
+def add_battery_states(trajectories: list[Trajectory], p: np.ndarray, soc0: float) -> None:
+    """Give simulated egress phases the pack's state of charge ``soc`` (``egress_battery = rint``) from ``soc0``:
+    each sample step at its mean bus power (the E_batt difference over the step, exact) less the generator's output,
+    stepped by :func:`hepsopt.physics.battery.step` (the mission simulator's pack). A guess and a check, not a
+    solution: the OCP integrates the SOC with its collocation."""
+    veh = Vehicle.from_vector(p[:len(NAMES)])
+    gen = float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("generator_output_W")])
+    soc = float(soc0)
+    for traj in trajectories:
+        t, e = traj.t, traj.states["E_batt"]
+        out = np.empty(t.size)
+        out[0] = soc
+        for i in range(t.size - 1):
+            dt = float(t[i + 1] - t[i])
+            if dt > 0.0:
+                soc = battery.step(float(e[i + 1] - e[i]) / dt - gen, soc, dt, veh)[0]
+            out[i + 1] = soc
+        traj.states[egress_phases.SOC] = out
 
 
 def parameter_vector(vehicle: Vehicle, problem: Problem) -> np.ndarray:
@@ -222,6 +266,10 @@ class EgressSolver:
         if self.thermal_bound:
             e.append(x0[3] - veh.initial_winding_temperature)
             names.append("theta0")
+        i_soc = self.states.index(egress_phases.SOC) if egress_phases.SOC in self.states else -1
+        if i_soc >= 0:
+            e.append(x0[i_soc] - veh.soc_initial)
+            names.append("soc0")
         e += [(xf[nx * k] - ends[k]) for k in range(n)]
         lb, ub = [0.0] * len(e), [0.0] * len(e)
         names += [f"s_end.{ph}" for ph in self.problem.phases]
@@ -231,6 +279,8 @@ class EgressSolver:
             ub.append(0.0)
             names.append("arrival_time")
             objective = xf[nx * (n - 1) + 2]
+            if i_soc >= 0:  # the chemical energy the pack gives up, its R I^2 losses included
+                objective = battery.chemical_energy_J(x0[i_soc], xf[nx * (n - 1) + i_soc], veh)
         else:
             objective = ca.sum1(durations)
             if self.options.drivetrain == "single_motor":
@@ -276,11 +326,37 @@ class EgressSolver:
             t_total = float(traj.t[-1])
             s0, v0, e0 = float(s_end), float(traj.v[-1]), float(traj.states["E_batt"][-1])
             th0 = float(traj.states["theta"][-1])
+        if egress_phases.SOC in self.states:
+            add_battery_states(trajs, p, float(p[NAMES.index("soc_initial")]))
         return EnvelopeRun(trajs, t_total, False)
+
+    def _pack_diagnosis(self, run: EnvelopeRun, p: np.ndarray) -> str:
+        """Which of the pack's limits the envelope law's climb passes (``egress_battery = rint``): the SOC window
+        or the discharge limit, with the numbers; "" when it keeps both (or without the SOC)."""
+        if egress_phases.SOC not in self.states or run.stalled:
+            return ""
+        veh = Vehicle.from_vector(p[:len(NAMES)])
+        gen = float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("generator_output_W")])
+        soc_end = float(run.trajectories[-1].states[egress_phases.SOC][-1])
+        t = np.concatenate([tr.t for tr in run.trajectories])
+        e = np.concatenate([tr.states["E_batt"] for tr in run.trajectories])
+        keep = np.concatenate([[True], np.diff(t) > 1e-9])
+        peak = float(np.max(np.diff(e[keep]) / np.diff(t[keep]))) - gen
+        limit_w = 1e3 * veh.battery_discharge_power_kw
+        if peak > limit_w:
+            return (f"no climb within battery_discharge_power_kw = {veh.battery_discharge_power_kw:g} (IPOPT); the "
+                    f"full-envelope law draws up to {peak / 1e3:.2f} kW from the pack (generator {gen / 1e3:g} kW)")
+        if soc_end < veh.soc_min:
+            return (f"no climb within the SOC window from soc_initial = {veh.soc_initial:g} (IPOPT); the "
+                    f"full-envelope law ends at SOC {soc_end:.4f}, below soc_min = {veh.soc_min:g} (generator "
+                    f"{gen / 1e3:g} kW)")
+        return ""
 
     def _stall_diagnosis(self, mp: egress_phases.EgressPhase, traj: Trajectory, p: np.ndarray) -> str:
         s_stall = float(traj.s[-1])
-        x = np.array([s_stall, 1e-3, 0.0, float(traj.states["theta"][-1])][:len(self.states)])
+        at = {"s": s_stall, "v": 1e-3, "E_batt": 0.0, "theta": float(traj.states["theta"][-1]),
+              egress_phases.SOC: float(p[NAMES.index("soc_initial")])}
+        x = np.array([at[n] for n in self.states])
         u = np.asarray(mp.policy(x, p)).ravel()
         y = dict(zip(mp.output_names, np.asarray(mp.outputs(x, u, p)).ravel(), strict=True))
         resist = y.get("F_i", 0.0) + y.get("F_f", 0.0) + y.get("R", 0.0)
@@ -396,6 +472,9 @@ class EgressSolver:
             if run.stalled:
                 raise InfeasibleError(f"infeasible: {run.diagnosis}")
             if res.status in INFEASIBLE_STATUSES:
+                pack = self._pack_diagnosis(run, p)
+                if pack:
+                    raise InfeasibleError(f"infeasible: {pack}")
                 raise InfeasibleError(f"infeasible: IPOPT {res.status} although the envelope law gets up in "
                                       f"{run.final_time_s:.2f} s; check the arrival-time bound and the end conditions")
             raise SolverError(f"IPOPT did not converge: {res.status} after {res.iterations} iterations")
@@ -449,6 +528,7 @@ class EgressSolver:
                              validity=validity.merge(e for mp, out in zip(self.phases, outputs, strict=True)
                                                      for e in validity.assess(mp.name, out, out["t"], out["s"])))
         result.limits_exceeded = limits_exceeded(outputs, problem.phases, self.options)
+        result.battery = pack_balance(sol, self.states, p)
         result.solver = linear_solver.record([ps.attempts for ps in passes] if passes else [res.attempts])
         result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
                               "base_transcription": self.transcription, "solver": self})
@@ -586,7 +666,8 @@ class EgressSolver:
             size = {"torque": float(np.max(out["T_max"])), "power": float(np.max(out["P_max"])),
                     "prop_speed": veh.max_speed_rad_s, "wheel_speed": veh.max_speed_rad_s,
                     "traction": max(float(np.max(out.get("F_traction_max", 0.0))), 1.0),
-                    "front_load": veh.weight_N}
+                    "front_load": veh.weight_N, "battery_discharge": 1e3 * veh.battery_discharge_power_kw,
+                    "battery_charge": 1e3 * veh.battery_charge_power_kw, "soc_low": 1.0, "soc_high": 1.0}
             for r, name in enumerate(mp.ocp.path_names):
                 unit, factor = egress_phases.PATH_UNITS[name]
                 value = excess[r].ravel() * factor
@@ -603,7 +684,7 @@ class EgressSolver:
         compare the states at every node and the arrival time at the end distance; check the path limits
         between the points (:meth:`limits_between_points`, given the solution's ``outputs`` if there)."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
-        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1])[:scale.size])
+        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1, 0.1])[:scale.size])
         x0 = sol.phases[0].x[:, 0].copy()
         worst = 0.0
         per_phase = []

@@ -2,7 +2,8 @@
 
 States ``x = [s (m), v (m/s), E_batt (J)]``, and ``theta`` (-), the winding temperature of
 :mod:`hepsopt.physics.thermal`, in the phases built with ``thermal=True`` (bounded by 1: the solver
-uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`); controls
+uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`), and ``soc`` (-), the
+pack's state of charge, last with ``egress_battery = rint`` (:func:`battery_rates`); controls
 ``u = [T_wheel, T_prop, omega_slip]``: the motor torque (N*m) sent to the wheels and to the propeller and the
 wheel clutch's slip (rad/s). With ``drivetrain = single_motor`` (:func:`propulsion`) one motor turns at one speed:
 the propeller's while afloat, the wheels' plus the clutch's slip on the ground, where the propeller's torque
@@ -31,7 +32,7 @@ import numpy as np
 
 from . import phases
 from .ocp.multiphase import Phase
-from .physics import propeller, slipway
+from .physics import battery, propeller, slipway
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
 from .physics.powertrain import DRIVETRAIN_RANGES, envelope_torque, wheel_force_from_torque, wheel_motor_speed
@@ -42,11 +43,14 @@ from .vehicle import NAMES, Vehicle
 STATES = ("s", "v", "E_batt")
 #: the states of a phase that carries the winding temperature
 THERMAL_STATES = (*STATES, "theta")
+#: the pack's state of charge (-), the last state of a phase with ``egress_battery = rint``
+SOC = "soc"
 #: the motor torques (N*m) to the wheels and to the propeller, and the slip of the wheel clutch (rad/s, motor side:
 #: the motor's speed above the wheels'; ``drivetrain = single_motor`` on the ground, else held at zero)
 CONTROLS = ("T_wheel", "T_prop", "omega_slip")
 #: problem parameters after the vehicle fields in the NLP parameter vector (SI)
-PROBLEM_NAMES = ("slipway_angle_rad", "start_distance_m", "end_distance_m", "start_speed_m_s", "max_time_s")
+PROBLEM_NAMES = ("slipway_angle_rad", "start_distance_m", "end_distance_m", "start_speed_m_s", "max_time_s",
+                 "generator_output_W")
 PARAMETER_NAMES = (*NAMES, *PROBLEM_NAMES)
 N_VEHICLE = len(NAMES)
 #: default smoothing of the max() the NLP sees (m for the draft, N for the wheel load, W for power)
@@ -57,9 +61,18 @@ TORQUE_EPS = 1e-6
 _TORQUE, _POWER, _SPEED, _FORCE = 100.0, 1.0e4, 1.0e3, 1.0e3
 #: per path row of a phase (:func:`egress_phase`): its unit and the factor from the NLP's scaled row to it
 PATH_UNITS = {"torque": ("N*m", _TORQUE), "power": ("W", _POWER), "prop_speed": ("rad/s", _SPEED),
-              "wheel_speed": ("rad/s", _SPEED), "traction": ("N", _FORCE), "front_load": ("N", _FORCE)}
+              "wheel_speed": ("rad/s", _SPEED), "traction": ("N", _FORCE), "front_load": ("N", _FORCE),
+              "battery_discharge": ("W", _POWER), "battery_charge": ("W", _POWER), "soc_low": ("-", 1.0),
+              "soc_high": ("-", 1.0)}
 _RC = NAMES.index("rolling_coefficient")
 _SRC = NAMES.index("slipway_rolling_coefficient")
+
+
+def phase_states(thermal: bool, options: ModelOptions) -> tuple[str, ...]:
+    """The states of an egress phase: :data:`STATES`, the winding temperature ``theta`` with ``thermal``, and
+    the pack's state of charge :data:`SOC` last with ``egress_battery = rint``."""
+    states = THERMAL_STATES if thermal else STATES
+    return (*states, SOC) if options.egress_battery == "rint" else states
 
 
 def split_parameters(p: Any, options: ModelOptions | None = None) -> tuple[Vehicle, Any, dict[str, Any]]:
@@ -208,7 +221,7 @@ class EgressPhase:
     envelope_law: ca.Function
     #: the simulator's phase that gives this phase its forces (:func:`simulator_phase`)
     simulator_phase: str = ""
-    #: the OCP states (:data:`STATES`, or :data:`THERMAL_STATES` with the winding temperature)
+    #: the OCP states (:func:`phase_states`: :data:`STATES`, the winding temperature, the SOC)
     states: tuple[str, ...] = STATES
 
 
@@ -226,7 +239,8 @@ def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any, n_max: Any = 
 
 def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: float) -> Any:
     """The full-envelope law: the torque split (wheels first or propeller first) of the larger push, and (one
-    motor) the wheel clutch's slip that lets the motor turn the propeller faster than the wheels."""
+    motor) the wheel clutch's slip that lets the motor turn the propeller faster than the wheels. ``x``: the
+    law's states (:data:`STATES`, or :data:`THERMAL_STATES`: the winding temperature derates the peak)."""
     veh, angle, _ = split_parameters(p, options)
     if x.numel() > len(STATES):
         veh = thermal_vehicle(veh, x[3], options)  # the peak the controller allows at this winding temperature
@@ -291,7 +305,8 @@ def _single_motor_split(phase: str, x: Any, veh: Any, angle: Any, options: Model
 
 
 def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, eps: float) -> dict[str, Any]:
-    """The simulator's forces at (x, u_sim): the one place the phase physics is evaluated."""
+    """The simulator's forces at (x, u_sim): the one place the phase physics is evaluated. ``x``: the law's
+    states (:data:`STATES` or :data:`THERMAL_STATES`)."""
     rhs, _, _, _, names = phase_functions(simulator_phase(phase, options), options, eps)
     thermal = x.numel() > len(STATES)
     x_sim = ca.vertcat(x[0], x[1], x[2], 0.0, x[3] if thermal else 0.0)
@@ -303,16 +318,26 @@ def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, ep
 
 @functools.lru_cache(maxsize=32)
 def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, thermal: bool = False) -> EgressPhase:
-    """Build the OCP phase ``water``, ``transition`` or ``land`` (ramp climb) of the egress."""
-    states = THERMAL_STATES if thermal else STATES
+    """Build the OCP phase ``water``, ``transition`` or ``land`` (ramp climb) of the egress.
+
+    With ``egress_battery = rint`` the pack's state of charge is the last state (:func:`battery_rates`): the
+    control law and the simulator see the others (``law_states``)."""
+    states = phase_states(thermal, options)
+    law_states = THERMAL_STATES if thermal else STATES
     x = ca.SX.sym("x", len(states))
+    x_law = x[:len(law_states)]
     u = ca.SX.sym("u", len(CONTROLS))
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
-    veh, angle, _ = split_parameters(p, options)
-    prop = propulsion(phase, x, u, veh, angle, options, eps)
+    veh, angle, prob = split_parameters(p, options)
+    prop = propulsion(phase, x_law, u, veh, angle, options, eps)
     u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"], prop["T_motor"], prop["omega_motor"])
-    forces = _simulated(phase, x, u_sim, p, options, eps)
-    dynamics = ca.Function(f"{phase}_dynamics", [x, u, p], [forces["xdot"]])
+    forces = _simulated(phase, x_law, u_sim, p, options, eps)
+    xdot = forces["xdot"]
+    battery_out: dict[str, Any] = {}
+    if SOC in states:
+        battery_out = battery_rates(xdot[2], x[len(law_states)], prob["generator_output_W"], veh)
+        xdot = ca.vertcat(xdot, battery_out.pop("soc_rate"))
+    dynamics = ca.Function(f"{phase}_dynamics", [x, u, p], [xdot])
     t_max, p_max, w_max = veh.max_torque_nm, veh.peak_power_W, veh.max_speed_rad_s
     g: list[tuple[str, Any, float]] = [("torque", (prop["T_motor"] - t_max) / _TORQUE, -np.inf),
                                        ("power", (prop["P_shaft"] - p_max) / _POWER, -np.inf)]
@@ -326,6 +351,12 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
         if options.traction_limit == "on":
             g.append(("traction", (prop["F_wheel"] - forces["F_traction_max"]) / _FORCE, -np.inf))
         g.append(("front_load", -forces["N_front"] / _FORCE, -np.inf))
+    if SOC in states:
+        soc = x[len(law_states)]
+        g += [("battery_discharge", (battery_out["P_battery"] - 1e3 * veh.battery_discharge_power_kw) / _POWER,
+               -np.inf),
+              ("battery_charge", (-battery_out["P_battery"] - 1e3 * veh.battery_charge_power_kw) / _POWER, -np.inf),
+              ("soc_low", veh.soc_min - soc, -np.inf), ("soc_high", soc - veh.soc_max, -np.inf)]
     path = ca.Function(f"{phase}_path", [x, u, p], [ca.vertcat(*[e for _, e, _ in g])])
     names = [k for k in forces if k != "xdot"]
     extra = {"T_wheel": u[0], "omega_slip": u[2],
@@ -333,7 +364,7 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
                                      "immersion", "P_clutch_loss")},
              "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"],
              "T_max": envelope_torque(prop["omega_motor"], t_max, p_max) if one_shaft else t_max, "P_max": p_max,
-             "P_batt": smax(forces["P_electric"], 0.0, eps)}
+             "P_batt": smax(forces["P_electric"], 0.0, eps), **battery_out}
     if phase != "water" and not one_shaft and prop_driven:
         # the paper's two speeds: where the propeller takes torque, its motor-side speed over the wheels'
         ratio = prop["omega_prop"] / smax(prop["omega_motor"], 1e-3)
@@ -345,31 +376,47 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     values = [extra[k] if k in extra else forces[k] for k in output_names]
     outputs = ca.Function(f"{phase}_outputs", [x, u, p], [ca.vertcat(*[ca.SX(v) if not isinstance(v, ca.SX)
                                                                        else v for v in values])])
-    policy = ca.Function(f"{phase}_policy", [x, p], [_envelope_torques(phase, x, p, options, eps)])
+    policy = ca.Function(f"{phase}_policy", [x, p], [_envelope_torques(phase, x_law, p, options, eps)])
     to_sim = ca.Function(f"{phase}_to_simulator", [x, u, p], [u_sim])
     inf = np.inf
     slips = one_shaft and phase != "water" and prop_driven  # the wheel clutch slips only to turn the propeller
     u_ub = np.array([0.0 if phase == "water" else inf,
                      0.0 if (phase == "land" and not prop_on_land) or (one_shaft and phase != "water") else inf,
                      inf if slips else 0.0])
+    lb = {"s": -inf, "v": 0.0, "E_batt": 0.0, "theta": 0.0, SOC: 0.0}
+    ub = {"s": inf, "v": inf, "E_batt": inf, "theta": 1.0, SOC: 1.0}
+    scale = {"s": 10.0, "v": 2.0, "E_batt": 1.0e4, "theta": 1.0, SOC: 1.0}
     ocp_phase = Phase(
         name=phase, state_names=states, control_names=CONTROLS, dynamics=dynamics,
-        state_lb=np.array([-inf, 0.0, 0.0, 0.0][:len(states)]),
-        state_ub=np.array([inf, inf, inf, 1.0][:len(states)]),
+        state_lb=np.array([lb[n] for n in states]), state_ub=np.array([ub[n] for n in states]),
         control_lb=np.zeros(3), control_ub=u_ub,
-        state_scale=np.array([10.0, 2.0, 1.0e4, 1.0][:len(states)]), control_scale=np.array([50.0, 20.0, 100.0]),
+        state_scale=np.array([scale[n] for n in states]), control_scale=np.array([50.0, 20.0, 100.0]),
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
-    envelope_law = ca.Function(f"{phase}_envelope_law", [x, p], [to_sim(x, policy(x, p), p)])
+    xl = ca.SX.sym("x_law", len(law_states))
+    x_of_law = ca.vertcat(xl, ca.DM.zeros(len(states) - len(law_states)))
+    envelope_law = ca.Function(f"{phase}_envelope_law", [xl, p], [to_sim(x_of_law, policy(x_of_law, p), p)])
     return EgressPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law,
-                        simulator_phase(phase, options), states)
+                       simulator_phase(phase, options), states)
+
+
+def battery_rates(bus_power_W: Any, soc: Any, generator_output_W: Any, veh: Any) -> dict[str, Any]:  # noqa: N803
+    """The R-int pack under the egress's bus (``egress_battery = rint``): the terminal power ``P_battery`` (W) is
+    the bus's draw less the generator's constant output, the current ``I_battery`` (A) the smaller root of
+    ``V_oc I - R I^2 = P`` (:func:`hepsopt.physics.battery.smooth_current`), ``P_battery_loss = R I^2``,
+    ``P_chemical = V_oc I`` (W) and ``soc_rate = -I / Q`` (1/s): the same pack the mission simulator steps."""
+    terminal = bus_power_W - generator_output_W
+    current = battery.smooth_current(terminal, soc, veh)
+    return {"P_battery": terminal, "I_battery": current, "P_battery_loss": veh.battery_resistance_ohm * current ** 2,
+            "P_chemical": battery.open_circuit_voltage(soc, veh) * current,
+            "soc_rate": -current / battery.charge_capacity_C(veh)}
 
 
 def phase_scales(duration_s: float, state_magnitude: np.ndarray) -> tuple[np.ndarray, float]:
     """The (state scale, duration scale) of a phase from a guess: its states' largest magnitudes and its
-    duration, floored (0.1 m, 0.1 m/s, 10 J, 0.1; 0.01 s)."""
+    duration, floored (0.1 m, 0.1 m/s, 10 J, 0.1 for theta and the SOC; 0.01 s)."""
     mag = np.asarray(state_magnitude, float)
-    return np.maximum(mag, np.array([0.1, 0.1, 10.0, 0.1])[:mag.size]), max(float(duration_s), 1e-2)
+    return np.maximum(mag, np.array([0.1, 0.1, 10.0, 0.1, 0.1])[:mag.size]), max(float(duration_s), 1e-2)
 
 
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:

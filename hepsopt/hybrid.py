@@ -420,6 +420,18 @@ class Powertrain:
         for i in range(1, t.size):
             self.land_step(float(v[i]), float(t[i] - t[i - 1]))
 
+    def egress_generator_W(self) -> float:  # noqa: N802
+        """The generator's output (W) an egress OCP with ``egress_battery = rint`` takes as constant: what the EMS
+        gives as the segment starts (the thermostat's best point or the follower's rating, the egress's demand
+        being above it, while running; a schedule's step; 0 when off or for the demand pass)."""
+        if self.demand_only or (not self.engine_on and self.ems != "schedule"):
+            return 0.0
+        if self.ems == "schedule":
+            return 0.0 if self.schedule is None else float(self.schedule[min(self.step, self.schedule.size - 1)])
+        if self.ems == "thermostat":
+            return generator.best_power_W(self.veh)
+        return self.veh.generator_power_kw * 1e3
+
     def egress(self, problem_name: str, law: str = "envelope") -> float:
         """Climb out of the water as an egress problem (``problem_name``: its slipway, distances and start) with
         this vehicle: by the full-envelope law (the paper's policy) or the time-optimal solution (``optimal``,
@@ -432,6 +444,11 @@ class Powertrain:
 
         problem = load_problem(problem_name)
         veh = self.veh.replace(**problem.vehicle_overrides) if problem.vehicle_overrides else self.veh
+        if self.options.egress_battery == "rint":
+            # the OCP's pack starts where the mission's is, under the generator's output as the segment starts
+            veh = veh.replace(soc_initial=self.soc)
+            problem = problem.with_values({"egress_battery": "rint",
+                                           "generator_output_kw": self.egress_generator_W() / 1e3})
         solver = EgressSolver(problem, self.options)
         if law == "optimal":
             res = solver.solve(veh, problem)  # an infeasible or failed climb raises (exit 3, 4)

@@ -167,7 +167,7 @@ def transition_law(vehicle: Vehicle, options: ModelOptions, angle_rad: float) ->
     from . import egress_phases
 
     problem = {"slipway_angle_rad": angle_rad, "start_distance_m": 0.0, "end_distance_m": TRANSITION_END_M,
-               "start_speed_m_s": TRANSITION_U0_M_S, "max_time_s": 60.0}
+               "start_speed_m_s": TRANSITION_U0_M_S, "max_time_s": 60.0, "generator_output_W": 0.0}
     p = np.array([*vehicle.to_vector(), *[problem[n] for n in egress_phases.PROBLEM_NAMES]])
     return ControlLaw(egress_phases.egress_phase("transition", options).envelope_law, p)
 

@@ -51,6 +51,9 @@ PROBLEM_FIELDS: dict[str, ProblemField] = {f.name: f for f in (
     ProblemField("end_distance_m", "m", 0.01, 5000.0, "end of the egress, up the ramp from the toe"),
     ProblemField("start_speed_m_s", "m/s", 0.0, 10.0, "speed at the start"),
     ProblemField("max_time_s", "s", 0.1, 1.0e5, "arrival-time bound (energy objective)"),
+    ProblemField("generator_output_kw", "kW", 0.0, 200.0,
+                 "the engine-generator's constant electrical output on the bus during the egress (model option "
+                 "egress_battery = rint; 0: off)"),
 )}
 MESH_DEFAULTS: dict[str, Any] = {"intervals": None, "degree": 3, "tolerance": 1e-6, "max_passes": 6,
                                  "max_intervals": 80, "corner_resolution": 0.0, "limit_tolerance": 1e-3}
@@ -81,7 +84,7 @@ class Problem:
         p = dict(self.parameters)
         return {"slipway_angle_rad": math.radians(p["slipway_angle_deg"]), "start_distance_m": p["start_distance_m"],
                 "end_distance_m": p["end_distance_m"], "start_speed_m_s": p["start_speed_m_s"],
-                "max_time_s": p["max_time_s"]}
+                "max_time_s": p["max_time_s"], "generator_output_W": 1e3 * p.get("generator_output_kw", 0.0)}
 
     def vehicle(self, path: str | Path | None = None) -> Vehicle:
         """The problem's vehicle (``path`` replaces the file's), with its overrides applied."""
@@ -122,6 +125,9 @@ class Problem:
         if self.phases[0] == "water" and p["start_distance_m"] <= 0.0:
             raise InputError(f"{where}: start_distance_m = {p['start_distance_m']:g} must be > 0 m when the "
                              "problem starts in the water")
+        if p.get("generator_output_kw", 0.0) > 0.0 and self.options().egress_battery != "rint":
+            raise InputError(f"{where}: generator_output_kw = {p['generator_output_kw']:g} needs the model option "
+                             "egress_battery = rint (the bus energy alone has no generator)")
         n = self.mesh["intervals"]
         if len(n) != len(self.phases):
             raise InputError(f"{where}: [mesh] intervals has {len(n)} entries, one per phase needed "
@@ -236,7 +242,7 @@ def load_problem(name_or_path: str) -> Problem:
                          "in that order")
     params_in = _table(data, "parameters", where)
     params = {"slipway_angle_deg": 20.0, "start_distance_m": 10.0, "end_distance_m": 2.391,
-              "start_speed_m_s": 0.0, "max_time_s": 1000.0}
+              "start_speed_m_s": 0.0, "max_time_s": 1000.0, "generator_output_kw": 0.0}
     for key, value in params_in.items():
         if key not in PROBLEM_FIELDS:
             raise InputError(f"{where}: unknown key '{key}' in [parameters] (allowed: {', '.join(PROBLEM_FIELDS)})")

@@ -52,6 +52,7 @@ def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, An
         "phase_durations_s": {n: ph.duration for n, ph in zip(phase_names, res.solution.phases, strict=True)},
         **peak_metrics(res.outputs), "envelope_time_s": res.envelope_time_s,
         "winding_temperature_max": max(float(np.max(o["theta"])) for o in res.outputs),
+        "battery": res.battery,
     }
 
 
@@ -70,7 +71,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "status": res.status, "objective": res.objective, "objective_kind": problem.objective,
         "final_time_s": res.final_time_s, "energy_J": res.energy_J, "final_speed_m_s": s["final_speed_m_s"],
         "peak_shaft_power_W": s["peak_shaft_power_W"], "peak_traction_use": s["peak_traction_use"],
-        "winding_temperature_max": s["winding_temperature_max"],
+        "winding_temperature_max": s["winding_temperature_max"], "battery": res.battery,
         "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": _num(res.envelope_time_s),
         "phases": phases,
         "verification": {k: _num(v) for k, v in res.verification.items()},
@@ -141,6 +142,14 @@ def between_points_line(verification: dict[str, Any]) -> str:
                    f"({worst['relative']:.1e} of the limit) at t = {worst['t_s']:.3f} s")
 
 
+def pack_line(pack: dict[str, float]) -> str:
+    """The summary's line on the pack (``egress_battery = rint``, :func:`hepsopt.egress.pack_balance`)."""
+    gen = f", generator {pack['generator_J'] / 1e3:.3f} kJ" if pack["generator_J"] > 0.0 else ""
+    return (f"battery pack     SOC {pack['soc_start']:.4f} -> {pack['soc_end']:.4f}: chemical "
+            f"{pack['chemical_J'] / 1e3:.3f} kJ = terminal {pack['terminal_J'] / 1e3:.3f} + R I^2 "
+            f"{pack['loss_J'] / 1e3:.3f} kJ{gen}")
+
+
 def format_summary(res: SolveResult, problem: Problem) -> str:
     """The short table ``solve`` prints."""
     s = summary_rows(res, problem.phases)
@@ -154,7 +163,8 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         f"final time       {res.final_time_s:.4f} s  (full-envelope law: {res.envelope_time_s:.4f} s)",
         f"phases           {durations}",
         f"final speed      {s['final_speed_m_s']:.3f} m/s ({3.6 * s['final_speed_m_s']:.2f} km/h)",
-        f"battery energy   {res.energy_J / 1000:.3f} kJ",
+        f"battery energy   {res.energy_J / 1000:.3f} kJ" + (" (at the bus)" if res.battery else ""),
+        *([pack_line(res.battery)] if res.battery else []),
         f"peak power       {s['peak_shaft_power_W'] / 1000:.3f} kW (shaft)",
         f"winding temp.    {s['winding_temperature_max']:.3f} of the allowed rise at most"
         + (" (the thermal limit binds: the peak is derated)" if s["winding_temperature_max"] > 1 - 1e-6 else ""),

@@ -216,7 +216,7 @@ def test_continuity_at_first_contact_and_at_the_toe(vehicle, theta):
         assert after[n] == pytest.approx(before[n], rel=1e-6, abs=1e-3 if n == "N_rear" else 1e-9), n
     assert abs(after["N_rear"]) < 1e-3  # the rear wheels just touch at the toe
     # the propeller: one immersion rule, so the egress's water phase and transition push alike at the toe
-    p = np.array([*vehicle.to_vector(), th, 10.0, 6.0, 0.0, 60.0])
+    p = np.array([*vehicle.to_vector(), th, 10.0, 6.0, 0.0, 60.0, 0.0])
     veh, angle, _ = egress_phases.split_parameters(p, opts)
     x = [0.0, v, 0.0]
     t_prop = [0.0, 15.0, 0.0]

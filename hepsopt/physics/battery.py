@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from .smooth import smax
+
 
 def open_circuit_voltage(soc: Any, vehicle: Any) -> Any:
     """Open-circuit voltage (V) at a state of charge (0-1)."""
@@ -51,3 +53,32 @@ def step(terminal_power_W: float, soc: float, dt_s: float, vehicle: Any) -> tupl
     loss = float(vehicle.battery_resistance_ohm) * i * i * dt_s
     new_soc = soc - i * dt_s / float(charge_capacity_C(vehicle))
     return new_soc, ocv * i * dt_s, loss
+
+
+def chemical_energy_J(soc_start: Any, soc_end: Any, vehicle: Any) -> Any:  # noqa: N802
+    """Chemical energy (J) the pack gives up from ``soc_start`` to ``soc_end``: ``Q * integral V_oc dSOC``, in
+    closed form for the linear open-circuit voltage (the terminal energy plus the R I^2 loss, whatever the
+    current's path). Floats or CasADi symbols."""
+    v_e, v_f = vehicle.battery_ocv_empty_v, vehicle.battery_ocv_full_v
+    d_soc = soc_start - soc_end
+    mean_ocv = v_e + 0.5 * (v_f - v_e) * (soc_start + soc_end)
+    return charge_capacity_C(vehicle) * mean_ocv * d_soc
+
+
+#: the floor (V^2) of the discriminant V_oc^2 - 4 R P under the square root in :func:`smooth_current`
+DISCRIMINANT_FLOOR_V2 = 1.0
+
+
+def smooth_current(terminal_power_W: Any, soc: Any, vehicle: Any) -> Any:  # noqa: N803
+    """:func:`current` at a state of charge, with the discriminant floored smoothly at
+    :data:`DISCRIMINANT_FLOOR_V2` so that an optimiser's iterate beyond the pack's largest power has a finite
+    derivative (a solution keeps the power within the discharge limit, far below ``V_oc^2 / (4 R)``)."""
+    ocv = open_circuit_voltage(soc, vehicle)
+    r = vehicle.battery_resistance_ohm
+    disc = smax(ocv * ocv - 4.0 * r * terminal_power_W, DISCRIMINANT_FLOOR_V2, 1e-3)
+    return 2.0 * terminal_power_W / (ocv + disc ** 0.5)
+
+
+def soc_rate(terminal_power_W: Any, soc: Any, vehicle: Any) -> Any:  # noqa: N803
+    """dSOC/dt (1/s) at a terminal power (W, > 0 drawn): ``-I / Q`` (:func:`smooth_current`)."""
+    return -smooth_current(terminal_power_W, soc, vehicle) / charge_capacity_C(vehicle)

@@ -84,6 +84,11 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                    "speed: not one machine) or one motor, one shaft speed: the wheels through a friction clutch "
                    "(open afloat, slipping or locked aground), the propeller locked where the motor drives it and "
                    "freewheeling where it would brake (docs/drivetrain.md)"),
+    "egress_battery": (("bus", "rint"),
+                       "what an egress OCP counts as its energy: the motor's electrical energy at the DC bus (E_batt; "
+                       "no battery state) or, besides it, the pack's state of charge as a state (R-int pack, the "
+                       "generator's constant output generator_output_kw on the bus), the energy objective then the "
+                       "chemical energy drawn, R I^2 losses included (docs/egress_battery.md)"),
 }
 #: options that take a free value rather than one of a list: name -> description
 FREE: dict[str, str] = {"resistance_table": "CSV of speed_m_s (or speed_kmh) and resistance_N at the design "
@@ -119,6 +124,7 @@ class ModelOptions:
     drivetrain: str = "single_motor"
     driveline_losses: str = "meshes"
     water: str = "sea"
+    egress_battery: str = "bus"
     resistance_table: str = ""
 
     def __post_init__(self) -> None:
