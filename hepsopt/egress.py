@@ -46,7 +46,9 @@ INFEASIBLE_STATUSES = ("Infeasible_Problem_Detected", "Restoration_Failed", "Loc
 
 #: the weight (s/J) of the battery energy in the time objective of one motor: it picks, among equal least times, the
 #: one of least energy (a wheel clutch could slip where the wheels are at their grip anyway); 1e-9 s/J adds
-#: 1e-4 s to the objective of a 100 kJ egress (the time reported is the arrival time alone)
+#: 1e-4 s to the objective of a 100 kJ egress (the time reported is the arrival time alone). Larger weights were
+#: tried (docs/performance.md): 1e-8 s/J lost min_time_egress with the pack (1000 iterations), 1e-7 s/J a co-design
+#: front (Error_In_Step_Computation); the flat direction of equal times leaves IPOPT's path sensitive to the guess
 TIME_ENERGY_TIE_S_PER_J = 1e-9
 #: a jump of the envelope law's wheel-clutch slip (rad/s between two samples) that the first mesh puts a boundary on
 SLIP_JUMP_RAD_S = 50.0
@@ -142,17 +144,17 @@ def limits_exceeded(outputs: list[dict[str, np.ndarray]], phase_names: tuple[str
 
 
 def add_winding(outputs: list[dict[str, np.ndarray]], vehicle: Vehicle) -> None:
-    """Add the winding temperature ``theta`` along the phases' outputs (from their shaft power), phase after
-    phase from the vehicle's initial temperature (:func:`hepsopt.physics.thermal.integrate_winding`)."""
-    theta = float(vehicle.initial_winding_temperature)
+    """Add the winding and housing temperatures ``theta``, ``theta_h`` along the phases' outputs (from the heat of
+    their motor torque and speed), phase after phase from the vehicle's initial temperatures
+    (:func:`hepsopt.physics.thermal.integrate`)."""
+    x = (float(vehicle.initial_winding_temperature), float(vehicle.initial_housing_temperature))
     for o in outputs:
-        o["theta"] = thermal.integrate_winding(o["t"], (np.asarray(o["P_shaft"]) / vehicle.rated_power_W) ** 2,
-                                               theta, float(vehicle.winding_time_constant_s))
-        theta = float(o["theta"][-1])
+        o["theta"], o["theta_h"] = thermal.integrate(o["t"], o["T_motor"], o["omega_motor"], *x, vehicle)
+        x = (float(o["theta"][-1]), float(o["theta_h"][-1]))
 
 
 def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle, p: np.ndarray) -> Solution | None:
-    """A guess without the winding temperature, given it (integrated along it) for a solver whose phases carry it
+    """A guess without the temperatures, given them (integrated along it) for a solver whose phases carry them
     (inserted after :data:`hepsopt.egress_phases.STATES`, before the SOC)."""
     if guess is None or guess.phases[0].x.shape[0] == len(solver.states):
         return guess
@@ -160,7 +162,8 @@ def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle
     outputs = [solver.phase_outputs(k, guess, p, states=states) for k in range(len(guess.phases))]
     add_winding(outputs, vehicle)
     n = len(egress_phases.STATES)
-    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x[:n], o["theta"], ph.x[n:]]), state_names=solver.states)
+    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x[:n], o["theta"], o["theta_h"], ph.x[n:]]),
+                                         state_names=solver.states)
                      for ph, o in zip(guess.phases, outputs, strict=True)])
 
 
@@ -264,8 +267,8 @@ class EgressSolver:
         e = [x0[0] - start, x0[1] - prob["start_speed_m_s"], x0[2]]
         names = ["s0", "v0", "E0"]
         if self.thermal_bound:
-            e.append(x0[3] - veh.initial_winding_temperature)
-            names.append("theta0")
+            e += [x0[3] - veh.initial_winding_temperature, x0[4] - veh.initial_housing_temperature]
+            names += ["theta0", "theta_h0"]
         i_soc = self.states.index(egress_phases.SOC) if egress_phases.SOC in self.states else -1
         if i_soc >= 0:
             e.append(x0[i_soc] - veh.soc_initial)
@@ -310,6 +313,7 @@ class EgressSolver:
         start, ends = self._start_end(p)
         s0, v0, e0 = float(start), float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
         th0 = float(p[NAMES.index("initial_winding_temperature")])
+        thh0 = float(p[NAMES.index("initial_housing_temperature")])
         trajs: list[Trajectory] = []
         t_total = 0.0
         for mp, s_end in zip(self.phases, ends, strict=True):
@@ -317,7 +321,7 @@ class EgressSolver:
             traj = simulate(mp.simulator_phase, egress_phases.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
-                            rtol=rtol, atol=0.1 * rtol, theta0=th0)
+                            rtol=rtol, atol=0.1 * rtol, theta0=th0, theta_h0=thh0)
             traj.states["E_batt"] = traj.states["E_batt"] + e0
             traj.t = traj.t + t_total
             trajs.append(traj)
@@ -325,7 +329,7 @@ class EgressSolver:
                 return EnvelopeRun(trajs, math.inf, True, self._stall_diagnosis(mp, traj, p))
             t_total = float(traj.t[-1])
             s0, v0, e0 = float(s_end), float(traj.v[-1]), float(traj.states["E_batt"][-1])
-            th0 = float(traj.states["theta"][-1])
+            th0, thh0 = float(traj.states["theta"][-1]), float(traj.states["theta_h"][-1])
         if egress_phases.SOC in self.states:
             add_battery_states(trajs, p, float(p[NAMES.index("soc_initial")]))
         return EnvelopeRun(trajs, t_total, False)
@@ -355,6 +359,7 @@ class EgressSolver:
     def _stall_diagnosis(self, mp: egress_phases.EgressPhase, traj: Trajectory, p: np.ndarray) -> str:
         s_stall = float(traj.s[-1])
         at = {"s": s_stall, "v": 1e-3, "E_batt": 0.0, "theta": float(traj.states["theta"][-1]),
+              "theta_h": float(traj.states["theta_h"][-1]),
               egress_phases.SOC: float(p[NAMES.index("soc_initial")])}
         x = np.array([at[n] for n in self.states])
         u = np.asarray(mp.policy(x, p)).ravel()
@@ -365,7 +370,18 @@ class EgressSolver:
                                              veh.driveline_efficiency)
         adhesion = y.get("F_traction_max", math.inf) if self.options.traction_limit == "on" else math.inf
         thrust = y.get("thrust", 0.0)
-        if adhesion < torque_cap:
+        theta, theta_h = at["theta"], at["theta_h"]
+        hot_torque = float(thermal.available_torque(theta, theta_h, veh)) if (
+            self.options.motor_thermal == "winding") else veh.max_torque_nm
+        if hot_torque < veh.max_torque_nm * (1 - 1e-6) and hot_torque <= adhesion * veh.wheel_radius_m / (
+                veh.driveline_efficiency * veh.wheel_gear_ratio):
+            torque_cap = wheel_force_from_torque(hot_torque, veh.wheel_gear_ratio, veh.wheel_radius_m,
+                                                 veh.driveline_efficiency)
+            limit = (f"the winding's temperature (motor_thermal = winding): at theta = {theta:.3f} (housing "
+                     f"{theta_h:.3f}) the motor holds {hot_torque:.1f} N*m, a wheel force of {torque_cap:.0f} N, "
+                     f"below its peak {veh.max_torque_nm:.1f} N*m; its continuous torque is "
+                     f"{float(thermal.continuous_torque(0.0, veh)):.1f} N*m at low speed")
+        elif adhesion < torque_cap:
             limit = (f"tyre adhesion: mu*N_rear = {adhesion:.0f} N (mu = {veh.friction:g}) is below the motor's "
                      f"torque-limited wheel force {torque_cap:.0f} N")
         else:
@@ -437,8 +453,7 @@ class EgressSolver:
                 guess.final_time if guess is not None else start.final_time_s)  # type: ignore[union-attr]
             if problem.objective == "energy":
                 horizon = max(horizon, problem.si()["max_time_s"])
-            if thermal.can_reach_limit(horizon, vehicle.peak_power_kw / vehicle.rated_power_kw,
-                                       vehicle.initial_winding_temperature, vehicle.winding_time_constant_s):
+            if thermal.can_reach_limit(horizon, vehicle):
                 # long enough for the winding limit to act: the phases with the winding temperature, bounded
                 # (kept out of the others: an extra state that cannot bind only makes IPOPT's path fragile,
                 # measured at mu = 0.35 and at 10 deg, mu = 0.6)
@@ -684,7 +699,7 @@ class EgressSolver:
         compare the states at every node and the arrival time at the end distance; check the path limits
         between the points (:meth:`limits_between_points`, given the solution's ``outputs`` if there)."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
-        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1, 0.1])[:scale.size])
+        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1, 0.1, 0.1])[:scale.size])
         x0 = sol.phases[0].x[:, 0].copy()
         worst = 0.0
         per_phase = []

@@ -1,7 +1,8 @@
 """The vehicle's phases as optimal-control phases: water approach, slipway transition, ramp climb.
 
-States ``x = [s (m), v (m/s), E_batt (J)]``, and ``theta`` (-), the winding temperature of
-:mod:`hepsopt.physics.thermal`, in the phases built with ``thermal=True`` (bounded by 1: the solver
+States ``x = [s (m), v (m/s), E_batt (J)]``, and ``theta``, ``theta_h`` (-), the winding and housing
+temperatures of :mod:`hepsopt.physics.thermal`, in the phases built with ``thermal=True`` (the winding's bounded
+by 1: the solver
 uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`), and ``soc`` (-), the
 pack's state of charge, last with ``egress_battery = rint`` (:func:`battery_rates`); controls
 ``u = [T_wheel, T_prop, omega_slip]``: the motor torque (N*m) sent to the wheels and to the propeller and the
@@ -42,7 +43,7 @@ from .vehicle import NAMES, Vehicle
 
 STATES = ("s", "v", "E_batt")
 #: the states of a phase that carries the winding temperature
-THERMAL_STATES = (*STATES, "theta")
+THERMAL_STATES = (*STATES, "theta", "theta_h")
 #: the pack's state of charge (-), the last state of a phase with ``egress_battery = rint``
 SOC = "soc"
 #: the motor torques (N*m) to the wheels and to the propeller, and the slip of the wheel clutch (rad/s, motor side:
@@ -240,10 +241,10 @@ def _prop_envelope(v: Any, veh: Any, torque_nm: Any, power_W: Any, n_max: Any = 
 def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: float) -> Any:
     """The full-envelope law: the torque split (wheels first or propeller first) of the larger push, and (one
     motor) the wheel clutch's slip that lets the motor turn the propeller faster than the wheels. ``x``: the
-    law's states (:data:`STATES`, or :data:`THERMAL_STATES`: the winding temperature derates the peak)."""
+    law's states (:data:`STATES`, or :data:`THERMAL_STATES`: the winding temperature derates the torque)."""
     veh, angle, _ = split_parameters(p, options)
     if x.numel() > len(STATES):
-        veh = thermal_vehicle(veh, x[3], options)  # the peak the controller allows at this winding temperature
+        veh = thermal_vehicle(veh, x[3], x[4], options)  # the torque the controller allows at these temperatures
     v = x[1]
     eta = veh.driveline_efficiency
     t_max, p_max = veh.max_torque_nm, veh.peak_power_W
@@ -309,7 +310,7 @@ def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, ep
     states (:data:`STATES` or :data:`THERMAL_STATES`)."""
     rhs, _, _, _, names = phase_functions(simulator_phase(phase, options), options, eps)
     thermal = x.numel() > len(STATES)
-    x_sim = ca.vertcat(x[0], x[1], x[2], 0.0, x[3] if thermal else 0.0)
+    x_sim = ca.vertcat(x[0], x[1], x[2], 0.0, x[3] if thermal else 0.0, x[4] if thermal else 0.0)
     xdot, outs = rhs(x_sim, u_sim, simulator_parameters(phase, p))
     out = {n: outs[i] for i, n in enumerate(names)}
     out["xdot"] = ca.vertcat(*[xdot[i] for i in (LAW_STATES if thermal else LAW_STATES[:3])])
@@ -383,9 +384,9 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     u_ub = np.array([0.0 if phase == "water" else inf,
                      0.0 if (phase == "land" and not prop_on_land) or (one_shaft and phase != "water") else inf,
                      inf if slips else 0.0])
-    lb = {"s": -inf, "v": 0.0, "E_batt": 0.0, "theta": 0.0, SOC: 0.0}
-    ub = {"s": inf, "v": inf, "E_batt": inf, "theta": 1.0, SOC: 1.0}
-    scale = {"s": 10.0, "v": 2.0, "E_batt": 1.0e4, "theta": 1.0, SOC: 1.0}
+    lb = {"s": -inf, "v": 0.0, "E_batt": 0.0, "theta": 0.0, "theta_h": 0.0, SOC: 0.0}
+    ub = {"s": inf, "v": inf, "E_batt": inf, "theta": 1.0, "theta_h": inf, SOC: 1.0}
+    scale = {"s": 10.0, "v": 2.0, "E_batt": 1.0e4, "theta": 1.0, "theta_h": 1.0, SOC: 1.0}
     ocp_phase = Phase(
         name=phase, state_names=states, control_names=CONTROLS, dynamics=dynamics,
         state_lb=np.array([lb[n] for n in states]), state_ub=np.array([ub[n] for n in states]),
@@ -414,9 +415,9 @@ def battery_rates(bus_power_W: Any, soc: Any, generator_output_W: Any, veh: Any)
 
 def phase_scales(duration_s: float, state_magnitude: np.ndarray) -> tuple[np.ndarray, float]:
     """The (state scale, duration scale) of a phase from a guess: its states' largest magnitudes and its
-    duration, floored (0.1 m, 0.1 m/s, 10 J, 0.1 for theta and the SOC; 0.01 s)."""
+    duration, floored (0.1 m, 0.1 m/s, 10 J, 0.1 for the temperatures and the SOC; 0.01 s)."""
     mag = np.asarray(state_magnitude, float)
-    return np.maximum(mag, np.array([0.1, 0.1, 10.0, 0.1, 0.1])[:mag.size]), max(float(duration_s), 1e-2)
+    return np.maximum(mag, np.array([0.1, 0.1, 10.0, 0.1, 0.1, 0.1])[:mag.size]), max(float(duration_s), 1e-2)
 
 
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:

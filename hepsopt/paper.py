@@ -110,7 +110,8 @@ def acceleration(phase: str, vehicle: Vehicle, options: ModelOptions, v: float, 
                  s: float = 0.0) -> float:
     """Acceleration (m/s2) under the envelope law at speed ``v`` (m/s)."""
     _, _, _, closed, _ = phase_functions(phase, options)
-    return float(closed([s, v, 0.0, 0.0, float(vehicle.initial_winding_temperature)],
+    return float(closed([s, v, 0.0, 0.0, float(vehicle.initial_winding_temperature),
+                         float(vehicle.initial_housing_temperature)],
                         parameter_vector(vehicle, angle_rad))[1])
 
 

@@ -1,7 +1,7 @@
 """Forward simulation of a phase with an adaptive integrator and events.
 
 The phase models of :mod:`hepsopt.phases` are turned once into CasADi Functions of the state
-``x = [s, v, E_batt, W_prop, theta]`` (m, m/s, J, J, -: the winding temperature of
+``x = [s, v, E_batt, W_prop, theta, theta_h]`` (m, m/s, J, J, -, -: the winding and housing temperatures of
 :mod:`hepsopt.physics.thermal`), the propulsion ``u = [F_wheel, thrust, P_shaft, T_motor, omega_motor]``
 (N, N, W, N*m, rad/s) and the parameters ``p = [vehicle fields..., angle_rad]``, then integrated by scipy's
 adaptive Runge-Kutta (DOP853) with events: a distance reached, a speed reached, a stall.
@@ -29,9 +29,9 @@ from .physics.powertrain import wheel_motor_speed
 from .physics.smooth import smax
 from .vehicle import NAMES, Vehicle
 
-STATE_NAMES = ("s", "v", "E_batt", "W_prop", "theta")
-#: the states a control law (and the egress OCP) sees: s, v, E_batt, theta
-LAW_STATES = (0, 1, 2, 4)
+STATE_NAMES = ("s", "v", "E_batt", "W_prop", "theta", "theta_h")
+#: the states a control law (and the egress OCP) sees: s, v, E_batt, theta, theta_h
+LAW_STATES = (0, 1, 2, 4, 5)
 #: the propulsion: the wheels' force and the net thrust (N), the motor's shaft power (W), and its torque (N*m) and
 #: speed (rad/s), from which the loss map gives the electrical power (``motor_losses = map``)
 CONTROL_NAMES = ("F_wheel", "thrust", "P_shaft", "T_motor", "omega_motor")
@@ -93,13 +93,14 @@ def _forces(phase: str, s: Any, v: Any, u: Any, veh: Any, angle: Any, options: M
     raise InputError(f"unknown phase '{phase}' (allowed: {', '.join(phases.PHASES)})")
 
 
-def thermal_vehicle(veh: Any, theta: Any, options: ModelOptions) -> Any:
-    """The vehicle whose peak power is what the controller allows at winding temperature ``theta``
-    (``motor_thermal = winding``: derated to the rating at the limit), else ``veh``."""
+def thermal_vehicle(veh: Any, theta: Any, theta_h: Any, options: ModelOptions) -> Any:
+    """The vehicle whose torque limit is what the controller allows at the winding and housing temperatures
+    (``motor_thermal = winding``: derated at the winding's limit to the torque whose copper loss the winding
+    passes to its housing, :func:`hepsopt.physics.thermal.available_torque`), else ``veh``. For a control law
+    only: the loss map is the vehicle's own (its constants are set at the T_max before derating)."""
     if options.motor_thermal != "winding":
         return veh
-    return dataclasses.replace(veh, peak_power_kw=thermal.available_power(theta, veh.rated_power_kw,
-                                                                          veh.peak_power_kw))
+    return dataclasses.replace(veh, max_torque_nm=thermal.available_torque(theta, theta_h, veh))
 
 
 def _envelope(phase: str, s: Any, v: Any, veh: Any, angle: Any, options: ModelOptions) -> list[Any]:
@@ -142,10 +143,10 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
         out["P_electric"] = smax(u[2], 0.0, eps) / veh.motor_efficiency
     p_batt = smax(out["P_electric"], 0.0, eps)  # no regeneration credit on a climb
     names = tuple(sorted(k for k, val in out.items() if not isinstance(val, str)))
-    theta_dot = thermal.winding_rate(x[4], u[2], veh.rated_power_W, veh.winding_time_constant_s)
-    xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1], theta_dot)
+    theta_dot, theta_h_dot = thermal.rates(x[4], x[5], u[3], u[4], veh)  # the heat of the motor's torque and speed
+    xdot = ca.vertcat(x[1], out["accel"], p_batt, (u[0] + u[1]) * x[1], theta_dot, theta_h_dot)
     rhs = ca.Function(f"{phase}_rhs", [x, u, p], [xdot, ca.vertcat(*[out[k] for k in names])])
-    u_env = ca.vertcat(*_envelope(phase, x[0], x[1], thermal_vehicle(veh, x[4], options), angle, options))
+    u_env = ca.vertcat(*_envelope(phase, x[0], x[1], thermal_vehicle(veh, x[4], x[5], options), angle, options))
     env = ca.Function(f"{phase}_envelope", [x, p], [u_env])
     xdot_f = ca.Function(f"{phase}_xdot", [x, u, p], [xdot])
     closed = ca.Function(f"{phase}_closed", [x, p], [ca.substitute(xdot, u, u_env)])
@@ -156,8 +157,8 @@ def phase_functions(phase: str, options: ModelOptions, eps: float = 0.0
 class ControlLaw:
     """A state-feedback law as a CasADi Function: ``function(x, q) -> [F_wheel, thrust, P_shaft, T_motor,
     omega_motor]`` of the
-    states ``x = [s, v, E_batt]`` or ``[s, v, E_batt, theta]`` (:data:`LAW_STATES`) and its own parameters ``q``
-    (``params``). The simulator
+    states ``x = [s, v, E_batt]`` or ``[s, v, E_batt, theta, theta_h]`` (:data:`LAW_STATES`) and its own
+    parameters ``q`` (``params``). The simulator
     fuses it with the dynamics into one Function, one call per right-hand side (a Python callback
     costs three)."""
 
@@ -172,10 +173,15 @@ def _law_inputs(x: ca.SX, law: ca.Function) -> ca.SX:
 
 @functools.lru_cache(maxsize=64)
 def _law_on_states(law: ca.Function) -> ca.Function:
-    """``law`` as a function ``u(x, q)`` of the simulator's five states (for the outputs of a run)."""
+    """``law`` as a function ``u(x, q)`` of the simulator's six states (for the outputs of a run)."""
     x = ca.SX.sym("x", len(STATE_NAMES))
     q = ca.SX.sym("q", law.size1_in(1))
     return ca.Function(f"{law.name()}_on_states", [x, q], [law(_law_inputs(x, law), q)])
+
+
+def _initial_temperatures(vehicle: Vehicle, theta0: float | None, theta_h0: float | None) -> tuple[float, float]:
+    return (float(vehicle.initial_winding_temperature) if theta0 is None else float(theta0),
+            float(vehicle.initial_housing_temperature) if theta_h0 is None else float(theta_h0))
 
 
 def parameter_vector(vehicle: Vehicle, angle_rad: float) -> np.ndarray:
@@ -209,10 +215,12 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
              v0: float = 0.0, t_end: float = 60.0, s_end: float | None = None, v_target: float | None = None,
              control: Callable[[float, np.ndarray], np.ndarray] | ControlLaw | None = None, n_out: int = 600,
              rtol: float = 1e-9, atol: float = 1e-10, stall_speed: float = 1e-3,
-             max_step: float = np.inf, eps: float = 0.0, theta0: float | None = None) -> Trajectory:
+             max_step: float = np.inf, eps: float = 0.0, theta0: float | None = None,
+             theta_h0: float | None = None) -> Trajectory:
     """Integrate one phase from (s0, v0) until ``s_end``, ``v_target``, a stall or ``t_end``.
 
-    ``theta0``: the winding temperature at the start (default: the vehicle's ``initial_winding_temperature``).
+    ``theta0``, ``theta_h0``: the winding and housing temperatures at the start (default: the vehicle's
+    ``initial_winding_temperature`` and ``initial_housing_temperature``).
 
     ``control(t, x) -> [F_wheel, thrust, P_shaft, T_motor, omega_motor]`` (a callable, or a :class:`ControlLaw`;
     a callable may leave out the last two) replaces the
@@ -225,7 +233,7 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     """
     if control is not None and not isinstance(control, ControlLaw):
         return _simulate_callable(phase, vehicle, options, angle_rad, s0, v0, t_end, s_end, v_target, control,
-                                  n_out, rtol, atol, stall_speed, max_step, eps, theta0)
+                                  n_out, rtol, atol, stall_speed, max_step, eps, theta0, theta_h0)
     rhs, env, _, _, names = phase_functions(phase, options, eps)
     rhs = compiled.cached(rhs)
     p = parameter_vector(vehicle, angle_rad)
@@ -245,8 +253,7 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     if phase == "transition":
         events.append(integrate.Event(3, -1, terminal=False))
         labels[3] = "t_emerged"
-    th0 = float(vehicle.initial_winding_temperature) if theta0 is None else float(theta0)
-    x0 = np.array([s0, v0, 0.0, 0.0, th0])
+    x0 = np.array([s0, v0, 0.0, 0.0, *_initial_temperatures(vehicle, theta0, theta_h0)])
     try:
         run = integrate.integrate(step, f, x0, np.concatenate([p, q, levels]), t_end, rtol=rtol, atol=atol,
                                   max_step=max_step, events=tuple(events))
@@ -270,7 +277,8 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
 def _simulate_callable(phase: str, vehicle: Vehicle, options: ModelOptions, angle_rad: float, s0: float,
                        v0: float, t_end: float, s_end: float | None, v_target: float | None,
                        control: Callable[[float, np.ndarray], np.ndarray], n_out: int, rtol: float, atol: float,
-                       stall_speed: float, max_step: float, eps: float, theta0: float | None) -> Trajectory:
+                       stall_speed: float, max_step: float, eps: float, theta0: float | None,
+                       theta_h0: float | None) -> Trajectory:
     """:func:`simulate` under a Python control law, by scipy's DOP853 with events."""
     rhs, _, xdot_f, _, names = phase_functions(phase, options, eps)
     rhs = compiled.cached(rhs)
@@ -313,8 +321,7 @@ def _simulate_callable(phase: str, vehicle: Vehicle, options: ModelOptions, angl
         events.append(emerged)
         labels.append("t_emerged")
 
-    th0 = float(vehicle.initial_winding_temperature) if theta0 is None else float(theta0)
-    x0 = np.array([s0, v0, 0.0, 0.0, th0])
+    x0 = np.array([s0, v0, 0.0, 0.0, *_initial_temperatures(vehicle, theta0, theta_h0)])
     from scipy.integrate import solve_ivp  # here: 0.4 s of imports that `hepsopt list` does not need
 
     sol = solve_ivp(f, (0.0, t_end), x0, method="DOP853", rtol=rtol, atol=atol, events=events,

@@ -288,11 +288,9 @@ class Sizer:
             hi += [np.inf, np.inf]
             owners += ["motor: peak >= rated", "motor: peak <= overload ratio x rated"]
             if self.options.motor_thermal == "winding":
-                # the peak must last peak_duration_s from the initial winding temperature
-                ratio = thermal.peak_ratio_for(self.spec.mass_model["peak_duration_s"],
-                                               self.value(z, "initial_winding_temperature"),
-                                               self.value(z, "winding_time_constant_s"))
-                exprs.append((ratio * rated - peak) / 10.0)
+                # the peak must last peak_duration_s from the initial winding and housing temperatures
+                motor = Vehicle.from_vector(self.vehicle_vector(z, None))
+                exprs.append(thermal.peak_margin(self.spec.mass_model["peak_duration_s"], motor))
                 lo.append(0.0)
                 hi.append(np.inf)
                 owners.append("motor: peak lasts peak_duration_s (winding temperature)")
@@ -666,8 +664,7 @@ class Sizer:
                 return False, "motor peak/rated ratio"
             if self.options.motor_thermal == "winding":
                 veh = self.vehicle(z)
-                lasts = thermal.peak_duration(peak / rated, veh.initial_winding_temperature,
-                                              veh.winding_time_constant_s)
+                lasts = thermal.peak_duration(veh)
                 if lasts < self.spec.mass_model["peak_duration_s"] * (1 - 1e-9):
                     return False, f"motor peak lasts {lasts:.3g} s"
         for k, req in enumerate(transient):
@@ -697,9 +694,7 @@ class Sizer:
         tie_peak = "rated_power_kw" in grid and "peak_power_kw" in self.names and "peak_power_kw" not in grid
         ratio = self.spec.mass_model["overload_ratio_max"]
         if self.options.motor_thermal == "winding":
-            ratio = min(ratio, float(thermal.peak_ratio_for(self.spec.mass_model["peak_duration_s"],
-                                                            self.base.initial_winding_temperature,
-                                                            self.base.winding_time_constant_s)))
+            ratio = min(ratio, thermal.peak_ratio_for(self.spec.mass_model["peak_duration_s"], self.base))
         cands = []
         for point in itertools.product(*axes):
             zz = np.array(z, float).copy()

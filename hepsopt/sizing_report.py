@@ -13,6 +13,7 @@ import numpy as np
 import scipy
 
 from .outdir import write_text
+from .physics import thermal
 from .sizing import SizingResult, design_vehicle_toml
 from .sizing_spec import LOW_GEAR, SizingSpec
 from .solution_report import _num
@@ -133,7 +134,14 @@ def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> l
     w = np.linspace(1.0, w_max, 400)
     rpm = w * 60.0 / (2.0 * np.pi)
     ax.plot(rpm, np.minimum(t_max, 1e3 * p_peak / w), color="k", label=f"peak envelope ({p_peak:.2f} kW)")
-    ax.plot(rpm, np.minimum(t_max, 1e3 * p_rated / w), color="0.4", ls="--", label=f"continuous ({p_rated:.2f} kW)")
+    if sizer.options.motor_thermal == "winding":
+        # the thermal network's: where the steady winding temperature meets its limit (within the envelope)
+        cont = np.minimum(np.minimum(t_max, 1e3 * p_peak / w),
+                          [float(thermal.continuous_torque(float(wi), veh)) for wi in w])
+        ax.plot(rpm, cont, color="0.4", ls="--", label=f"continuous (thermal; rating {p_rated:.2f} kW at the corner)")
+    else:
+        ax.plot(rpm, np.minimum(t_max, 1e3 * p_rated / w), color="0.4", ls="--",
+                label=f"continuous ({p_rated:.2f} kW)")
     ax.axvline(w_max * 60 / (2 * np.pi), color="k", lw=0.8, ls=":", label="max motor speed")
     for name, r in res.resolves.items():
         for ph, o in zip(r.solution.phases, r.outputs, strict=True):

@@ -86,12 +86,23 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
          "assumed: friction and windage about 1 % of the peak at the top speed",
          "share of the windage loss k_w omega^3 at the corner (the constant inverter loss takes the rest)"),
         ("winding_time_constant_s", "motor", "s", 5.0, 3600.0,
-         "assumed: the winding of a small traction PMSM, 30-120 s; with the initial temperature below, the "
-         "packaged peak (1.31 x rated) lasts 31 s, the 30 s peak rating of traction-motor data sheets",
-         "time constant of the winding's first-order temperature rise (motor_thermal = winding)"),
+         "assumed: the winding of a small traction PMSM on its housing, 30-120 s; with the temperatures below, "
+         "the packaged peak (1.31 x rated at the corner) lasts 30 s, the peak rating of traction-motor data sheets",
+         "R_wh C_w: the winding's time constant against its housing (motor_thermal = winding, physics/thermal.py)"),
+        ("housing_time_constant_s", "motor", "s", 10.0, 36000.0,
+         "assumed: the stator core and housing of a small liquid-cooled machine, 10-30 min",
+         "R_ha C_h: the housing's time constant against the coolant (motor_thermal = winding)"),
+        ("winding_resistance_share", "motor", "-", 0.05, 0.95,
+         "assumed: in a liquid-cooled machine the slot liner and impregnation are the largest thermal "
+         "resistance (Boglietti et al., IEEE Trans. Ind. Electron. 56(3), 2009)",
+         "R_wh / (R_wh + R_ha): the winding-to-housing share of the winding's resistance to the coolant"),
         ("initial_winding_temperature", "motor", "-", 0.0, 1.0,
-         "assumed: a warm motor, half the allowed rise (the steady state at 71 % of the rating)",
+         "assumed: a warm motor, half the allowed rise",
          "winding temperature rise at the start of a run, as a share of the allowed rise"),
+        ("initial_housing_temperature", "motor", "-", 0.0, 1.0,
+         "assumed: the housing of that warm motor in its steady state under copper loss (0.5 x 0.225, the "
+         "housing's share of the rise at the rating)",
+         "housing temperature rise at the start of a run, as a share of the winding's allowed rise"),
         # --- battery (series hybrid; not used by the egress, which counts the shaft energy) -------
         ("battery_capacity_kwh", "battery", "kWh", 0.5, 200.0,
          "assumed: a small series hybrid's pack, 26 NMC cells of 100 Ah in series (about 10 kWh)",

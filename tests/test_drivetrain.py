@@ -76,7 +76,8 @@ def test_the_pitch_up_grade_force_is_the_derivative_of_the_cg_height():
     s_p = float(at.pitch_up_m)
 
     def out(s):
-        return dict(zip(names, np.asarray(rhs([s, 1.0, 0.0, 0.0, 0.5], [0, 0, 0, 0, 0], p)[1]).ravel(), strict=True))
+        out = rhs([s, 1.0, 0.0, 0.0, 0.5, 0.11], [0, 0, 0, 0, 0], p)[1]
+        return dict(zip(names, np.asarray(out).ravel(), strict=True))
 
     work = quad(lambda s: out(s)["F_i_weight"], -s_p, 0.0, limit=200, epsabs=1e-9, epsrel=1e-12)[0]
     rise = out(0.0)["z_CG"] - out(-s_p)["z_CG"]

@@ -100,7 +100,7 @@ def test_a_casadi_control_law_equals_the_same_law_as_a_callback(vehicle):
     x3 = ca.SX.sym("x", 3)
     q = ca.SX.sym("q", p.size)
     # 70 % of the envelope (of a cool winding: theta = 0.5)
-    seventy = ca.Function("seventy", [x3, q], [0.7 * env_f(ca.vertcat(x3, 0.0, 0.5), q)])
+    seventy = ca.Function("seventy", [x3, q], [0.7 * env_f(ca.vertcat(x3, 0.0, 0.5, 0.11), q)])
     kw = {"angle_rad": 5 * DEG, "v0": 0.5, "s_end": 2.0, "t_end": 30.0, "rtol": 1e-12, "atol": 1e-13}
     fused = simulate("transition", vehicle, CONSISTENT, control=ControlLaw(seventy, p), **kw)
     callback = simulate("transition", vehicle, CONSISTENT,

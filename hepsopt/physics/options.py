@@ -47,8 +47,9 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                               "gradeability (Fig 11) from P/v with no torque cap, or the motor envelope"),
     "traction_limit": (("off", "on"), "tyre adhesion limit mu*N_driven on the wheel force (paper: off)"),
     "motor_thermal": (("unlimited", "winding"),
-                      "the peak power: unlimited in time (paper) or limited by the winding temperature, a "
-                      "first-order state with a thermal derating to the continuous rating (physics/thermal.py)"),
+                      "the peak: unlimited in time (paper) or limited by the winding temperature of a two-body "
+                      "(winding-housing) network heated by the loss map's copper, iron and windage losses, the "
+                      "torque derated at the limit to what the winding passes to its housing (physics/thermal.py)"),
     "motor_losses": (("constant", "map"),
                      "motor-inverter losses in missions: a constant battery-to-shaft efficiency (the paper's, "
                      "motor_efficiency) or a loss map over torque and speed whose best point is that efficiency "

@@ -1,85 +1,239 @@
-"""Motor winding temperature: a first-order thermal model that makes the peak power time-limited.
+"""Motor heating from its losses: a two-body (winding-housing) thermal network that time-limits the peak.
 
-The state ``theta`` (-) is the winding's temperature rise above the coolant divided by its allowed rise:
-the continuous rating is, by definition, the power whose steady state just reaches the limit, so with
-losses growing as the square of the load (copper losses at the torque of a given speed)::
+Temperatures are rises above the coolant as a share of the winding's allowed rise (-): the winding ``theta``
+(the limit is ``theta <= 1``) and the housing with the stator core ``theta_h``. The heat is the loss map's
+(:mod:`hepsopt.physics.motor`): the copper loss ``k_c T^2`` (torque, i.e. current, squared) heats the winding;
+the iron and windage losses ``k_i omega + k_w omega^3`` heat the core and housing; the inverter's constant is
+not the motor's. The network, a lumped-parameter model of the kind Boglietti et al. review (IEEE Trans. Ind.
+Electron. 56(3), 2009), with the winding-to-housing resistance ``R_wh`` (slot liner and impregnation) and the
+housing-to-coolant ``R_ha``::
 
-    tau d(theta)/dt = (P_shaft / P_rated)^2 - theta,      theta <= 1,
+    C_w d(theta)/dt   = P_copper - (theta - theta_h) / R_wh
+    C_h d(theta_h)/dt = P_core + (theta - theta_h) / R_wh - theta_h / R_ha
 
-the classical one-body model of a machine's short-time (IEC 60034-1 S2) rating. At a constant power
-``r P_rated`` (r > 1) from ``theta_0`` the limit is reached after ``tau ln((r^2 - theta_0)/(r^2 - 1))``
-(:func:`peak_duration`). Floats or CasADi symbols; SI units.
+Its constants follow from four vehicle fields and the loss map, so they scale with the machine:
 
-Validity: one thermal body (the winding) with a constant time constant and coolant temperature, losses
-proportional to P^2 (iron losses, which grow with the speed, are folded in); good for the tens of
-seconds of an egress or a climb, not for a drive cycle of an hour, where the housing heats too.
+- the **continuous rating** fixes the total resistance: the rated power ``P_rated`` at the envelope's corner
+  speed ``omega_b = P_peak / T_max`` (torque ``T_r = P_rated / omega_b``) is the point whose steady winding
+  temperature is just the limit, ``P_cu,r (R_wh + R_ha) + P_core,r R_ha = 1``;
+- ``winding_resistance_share`` = ``R_wh / (R_wh + R_ha)`` (0.8: a liquid-cooled housing, the slot liner the
+  largest resistance);
+- ``winding_time_constant_s`` = ``R_wh C_w`` (40 s) and ``housing_time_constant_s`` = ``R_ha C_h`` (900 s).
+
+Then the **continuous torque-speed curve** is where the steady winding temperature meets its limit
+(:func:`continuous_torque`), the **peak** lasts until the winding gets there (:func:`peak_duration`: 31 s at
+the packaged motor's peak from a warm start), and at the limit the controller derates the torque to what the
+winding can pass to its housing, ``k_c T^2 = (1 - theta_h) / R_wh`` (:func:`available_torque`). Floats or
+CasADi symbols; SI units.
+
+Validity: constant resistances and capacities, a constant coolant temperature and a copper resistance taken at
+one temperature (it rises 0.4 %/K); the losses of the map (a fit good to a few points of efficiency). Good for
+the seconds of an egress and the hours of a drive, with the time constants as stated (assumed, not measured).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
+import numpy as np
+
+from . import motor
 from .smooth import smax, smin
 
-#: the share of the allowed rise over which the controller derates the peak to the continuous power
-#: (a thermal derating: the power available falls linearly from the peak at 1 - band to the rating at 1)
+#: the share of the allowed rise over which the controller derates the torque to what the winding can hold (the
+#: torque available falls linearly from the peak at 1 - band to the holding torque at 1)
 DERATING_BAND = 0.02
 
 
-def winding_rate(theta: Any, shaft_power_W: Any, rated_power_W: Any, time_constant_s: Any) -> Any:  # noqa: N803
-    """d(theta)/dt (1/s) at a winding temperature ``theta`` and a shaft power (W)."""
-    return ((shaft_power_W / rated_power_W) ** 2 - theta) / time_constant_s
+def rated_point(vehicle: Any) -> tuple[Any, Any]:
+    """(torque N*m, speed rad/s) of the continuous rating: the rated power at the envelope's corner speed."""
+    omega_b = vehicle.peak_power_W / vehicle.max_torque_nm
+    return vehicle.rated_power_W / omega_b, omega_b
 
 
-def peak_duration(power_ratio: float, theta0: float, time_constant_s: float) -> float:
-    """How long (s) a constant power of ``power_ratio`` x the rating can run from ``theta0`` (inf at or below
-    the rating)."""
-    r2 = power_ratio**2
-    if r2 <= 1.0:
-        return math.inf
-    if theta0 >= 1.0:
-        return 0.0
-    return time_constant_s * math.log((r2 - theta0) / (r2 - 1.0))
+def heat_W(torque_nm: Any, omega_rad_s: Any, vehicle: Any) -> tuple[Any, Any]:  # noqa: N802
+    """(copper loss into the winding, iron and windage loss into the core and housing) (W) at a torque (N*m,
+    either sign) and a speed (rad/s): the loss map's terms (:func:`hepsopt.physics.motor.loss_coefficients`)."""
+    k_c, k_i, k_w, _ = motor.loss_coefficients(vehicle)
+    return k_c * torque_nm**2, k_i * omega_rad_s + k_w * omega_rad_s**3
 
 
-def peak_ratio_for(duration_s: Any, theta0: Any, time_constant_s: Any) -> Any:
-    """The largest constant power, as a multiple of the rating, that runs ``duration_s`` from ``theta0``:
-    the inverse of :func:`peak_duration`, sqrt((e^(t/tau) - theta0)/(e^(t/tau) - 1))."""
+def network(vehicle: Any) -> dict[str, Any]:
+    """The network's constants: ``R_wh``, ``R_ha`` (allowed rise per W), ``C_w``, ``C_h`` (W s per allowed
+    rise), from the rated point, ``winding_resistance_share`` and the two time constants."""
+    torque, omega = rated_point(vehicle)
+    copper, core = heat_W(torque, omega, vehicle)
+    share = vehicle.winding_resistance_share
+    total = 1.0 / (copper + (1.0 - share) * core)
+    r_wh, r_ha = share * total, (1.0 - share) * total
+    return {"R_wh": r_wh, "R_ha": r_ha, "C_w": vehicle.winding_time_constant_s / r_wh,
+            "C_h": vehicle.housing_time_constant_s / r_ha}
+
+
+def rates(theta: Any, theta_h: Any, torque_nm: Any, omega_rad_s: Any, vehicle: Any) -> tuple[Any, Any]:
+    """(d theta/dt, d theta_h/dt) (1/s) of the network at a torque (N*m) and a speed (rad/s)."""
+    net = network(vehicle)
+    copper, core = heat_W(torque_nm, omega_rad_s, vehicle)
+    flow = (theta - theta_h) / net["R_wh"]
+    return (copper - flow) / net["C_w"], (core + flow - theta_h / net["R_ha"]) / net["C_h"]
+
+
+def holding_torque(theta_h: Any, vehicle: Any) -> Any:
+    """The torque (N*m) whose copper loss the winding passes to the housing at its limit, theta = 1:
+    ``sqrt((1 - theta_h) / (R_wh k_c))`` (0 with the housing at the limit)."""
+    k_c = motor.loss_coefficients(vehicle)[0]
+    return (smax(1.0 - theta_h, 0.0) / (network(vehicle)["R_wh"] * k_c)) ** 0.5
+
+
+def available_torque(theta: Any, theta_h: Any, vehicle: Any, eps: float = 0.0) -> Any:
+    """The torque (N*m) the controller allows at the winding's temperature ``theta``: the peak ``T_max`` below
+    1 - band, falling linearly to the holding torque (at most ``T_max``) at the limit, where d(theta)/dt = 0 at
+    full torque: the limit holds."""
+    share = smin(smax((1.0 - theta) / DERATING_BAND, 0.0, eps), 1.0, eps)
+    hold = smin(holding_torque(theta_h, vehicle), vehicle.max_torque_nm, eps)
+    return hold + (vehicle.max_torque_nm - hold) * share
+
+
+def continuous_torque(omega_rad_s: Any, vehicle: Any) -> Any:
+    """The continuous torque (N*m) at a speed (rad/s): where the steady winding temperature meets its limit,
+    ``k_c T^2 (R_wh + R_ha) + P_core(omega) R_ha = 1`` (0 where the core loss alone would exceed it). The rated
+    torque at the corner speed by construction; higher below it (less core loss), lower above."""
+    net = network(vehicle)
+    k_c = motor.loss_coefficients(vehicle)[0]
+    _, core = heat_W(0.0, omega_rad_s, vehicle)
+    return (smax(1.0 - core * net["R_ha"], 0.0) / (k_c * (net["R_wh"] + net["R_ha"]))) ** 0.5
+
+
+def _matrix(vehicle: Any) -> np.ndarray:
+    net = network(vehicle)
+    g = 1.0 / float(net["R_wh"])
+    c_w, c_h = float(net["C_w"]), float(net["C_h"])
+    return np.array([[-g / c_w, g / c_w], [g / c_h, -(g + 1.0 / float(net["R_ha"])) / c_h]])
+
+
+def step(theta: float, theta_h: float, copper_W: float, core_W: float, dt_s: float, vehicle: Any  # noqa: N803
+         ) -> tuple[float, float]:
+    """The network's exact step over ``dt_s`` under constant heat (W): ``x(t) = x_ss + e^{A t}(x_0 - x_ss)``."""
+    import scipy.linalg
+
+    net = network(vehicle)
+    a = _matrix(vehicle)
+    b = np.array([copper_W / float(net["C_w"]), core_W / float(net["C_h"])])
+    x_ss = np.linalg.solve(a, -b)
+    x = x_ss + scipy.linalg.expm(a * dt_s) @ (np.array([theta, theta_h]) - x_ss)
+    return float(x[0]), float(x[1])
+
+
+def integrate(t: Any, torque_nm: Any, omega_rad_s: Any, theta0: float, theta_h0: float, vehicle: Any
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, theta_h) at the times ``t`` (s) from (``theta0``, ``theta_h0``) under the heat of a torque and
+    speed given at those times: exact steps of the linear network with the heat averaged over each step (second
+    order in the step), for reporting the temperatures of a trajectory computed without them. NumPy arrays."""
+    t = np.asarray(t, float)
+    copper, core = (np.asarray(h, float) * np.ones_like(t) for h in heat_W(np.asarray(torque_nm, float),
+                                                                           np.asarray(omega_rad_s, float), vehicle))
+    out, out_h = np.empty_like(t), np.empty_like(t)
+    x = (float(theta0), float(theta_h0))
+    out[0], out_h[0] = x
+    for i in range(t.size - 1):
+        dt = float(t[i + 1] - t[i])
+        if dt > 0.0:
+            x = step(*x, 0.5 * (copper[i] + copper[i + 1]), 0.5 * (core[i] + core[i + 1]), dt, vehicle)
+        out[i + 1], out_h[i + 1] = x
+    return out, out_h
+
+
+def winding_after(duration_s: Any, copper_W: Any, core_W: Any, vehicle: Any) -> Any:  # noqa: N803
+    """The winding's temperature after ``duration_s`` under constant heat (W) from the initial temperatures: the
+    network's exact response in closed form, ``theta(t) = theta_ss + c_1 e^{l_1 t} + c_2 e^{l_2 t}`` with the two
+    (real, negative) eigenvalues of its 2x2 matrix. Floats or CasADi symbols (the sizer's design rows)."""
     import casadi as ca
 
-    e = ca.exp(duration_s / time_constant_s)
-    return ca.sqrt((e - theta0) / (e - 1.0))
+    net = network(vehicle)
+    a = 1.0 / (net["R_wh"] * net["C_w"])
+    b = 1.0 / (net["R_wh"] * net["C_h"])
+    c = 1.0 / (net["R_ha"] * net["C_h"])
+    trace, det = -(a + b + c), a * c
+    root = (trace * trace - 4.0 * det) ** 0.5
+    l1, l2 = 0.5 * (trace + root), 0.5 * (trace - root)
+    theta_h_ss = (copper_W + core_W) * net["R_ha"]
+    theta_ss = theta_h_ss + copper_W * net["R_wh"]
+    d_w = vehicle.initial_winding_temperature - theta_ss
+    d_h = vehicle.initial_housing_temperature - theta_h_ss
+    slope = a * (d_h - d_w)  # d(theta)/dt at the start
+    c1 = (slope - l2 * d_w) / (l1 - l2)
+    return theta_ss + c1 * ca.exp(l1 * duration_s) + (d_w - c1) * ca.exp(l2 * duration_s)
 
 
-def available_power(theta: Any, rated_power_W: Any, peak_power_W: Any, eps: float = 0.0) -> Any:  # noqa: N803
-    """The power (W) the controller allows at winding temperature ``theta``: the peak below 1 - band, falling
-    linearly to the continuous rating at the limit (there d(theta)/dt = 0 at full power: the limit holds)."""
-    share = smin(smax((1.0 - theta) / DERATING_BAND, 0.0, eps), 1.0, eps)
-    return rated_power_W + (peak_power_W - rated_power_W) * share
+def _peak_heat(vehicle: Any) -> tuple[Any, Any]:
+    """The heat (W) of the peak at the corner: T_max at P_peak / T_max."""
+    return heat_W(vehicle.max_torque_nm, vehicle.peak_power_W / vehicle.max_torque_nm, vehicle)
 
 
-def integrate_winding(t: Any, power_ratio_squared: Any, theta0: float, time_constant_s: float) -> Any:
-    """theta at the times ``t`` (s) from ``theta0`` under a load (P/P_rated)^2 given at those times: the
-    exact step of the linear ODE with the load averaged over each step (second order in the step), for
-    reporting the winding temperature of a trajectory computed without it. Numpy arrays."""
-    import numpy as np
-
-    t = np.asarray(t, float)
-    q = np.asarray(power_ratio_squared, float)
-    out = np.empty_like(t)
-    theta = float(theta0)
-    out[0] = theta
-    for i in range(t.size - 1):
-        decay = math.exp(-(t[i + 1] - t[i]) / time_constant_s)
-        theta = theta * decay + (1.0 - decay) * 0.5 * (q[i] + q[i + 1])
-        out[i + 1] = theta
-    return out
+def peak_margin(duration_s: Any, vehicle: Any) -> Any:
+    """>= 0 when the peak (``T_max`` at the corner speed) lasts ``duration_s`` from the initial temperatures:
+    ``1 - theta(duration_s)`` of the exact network (:func:`winding_after`). Floats or CasADi symbols: a sizer's
+    design row of its motor's fields."""
+    return 1.0 - winding_after(duration_s, *_peak_heat(vehicle), vehicle)
 
 
-def can_reach_limit(horizon_s: float, power_ratio: float, theta0: float, time_constant_s: float) -> bool:
-    """Whether any run of ``horizon_s`` seconds at most ``power_ratio`` x the rating can bring the winding
-    from ``theta0`` to the start of the derating band: theta <= r^2 - (r^2 - theta0) e^(-t/tau) for every
-    load at or below the peak, so if that bound stays below 1 - band the limit cannot act."""
-    r2 = power_ratio**2
-    return r2 - (r2 - theta0) * math.exp(-horizon_s / time_constant_s) >= 1.0 - DERATING_BAND
+def peak_duration(vehicle: Any, torque_nm: float | None = None, omega_rad_s: float | None = None) -> float:
+    """How long (s) the motor holds a torque at a speed (default: the peak at the corner, ``T_max`` at
+    ``P_peak / T_max``) from its initial temperatures before the winding reaches its limit (inf if never):
+    :func:`winding_after`, bisected."""
+    if torque_nm is None:
+        copper, core = (float(h) for h in _peak_heat(vehicle))
+    else:
+        omega = float(rated_point(vehicle)[1]) if omega_rad_s is None else float(omega_rad_s)
+        copper, core = (float(h) for h in heat_W(float(torque_nm), omega, vehicle))
+    if float(vehicle.initial_winding_temperature) >= 1.0:
+        return 0.0
+
+    def theta(t: float) -> float:
+        return float(winding_after(t, copper, core, vehicle))
+    if theta(1e9) <= 1.0:
+        return math.inf
+    lo, hi = 0.0, 1.0
+    while theta(hi) < 1.0:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if theta(mid) < 1.0 else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def peak_ratio_for(duration_s: float, vehicle: Any) -> float:
+    """The largest peak-to-rated power ratio (the peak power varied; its torque and the rating kept) whose peak
+    lasts ``duration_s``: :func:`peak_margin` = 0, bisected; inf when any ratio up to 100 lasts."""
+    def margin(ratio: float) -> float:
+        return float(peak_margin(duration_s, dataclasses.replace(
+            vehicle, peak_power_kw=ratio * float(vehicle.rated_power_kw))))
+    if margin(100.0) >= 0.0:
+        return math.inf
+    lo, hi = 1.0, 100.0
+    if margin(lo) < 0.0:
+        return 1.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if margin(mid) >= 0.0 else (lo, mid)
+    return lo
+
+
+def can_reach_limit(horizon_s: float, vehicle: Any) -> bool:
+    """Whether any run of ``horizon_s`` seconds within the peak envelope can bring the winding from its initial
+    temperature to the start of the derating band. A bound: the housing rises at most by all the heat the
+    network holds and takes in (``C_w theta_0 + C_h theta_h0 + (P_cu,max + P_core,max) t``, over ``C_h``), and
+    the winding by a first-order rise to ``theta_h,max + R_wh P_cu,max``, the largest copper loss at ``T_max``,
+    the largest core loss at the top speed."""
+    net = network(vehicle)
+    k_c, k_i, k_w, _ = (float(c) for c in motor.loss_coefficients(vehicle))
+    w_max = float(vehicle.max_speed_rad_s)
+    cu_max, core_max = k_c * float(vehicle.max_torque_nm) ** 2, k_i * w_max + k_w * w_max**3
+    th0, thh0 = float(vehicle.initial_winding_temperature), float(vehicle.initial_housing_temperature)
+    c_w, c_h = float(net["C_w"]), float(net["C_h"])
+    housing = (c_w * th0 + c_h * thh0 + (cu_max + core_max) * horizon_s) / c_h
+    target = housing + float(net["R_wh"]) * cu_max
+    e = math.exp(-horizon_s / float(vehicle.winding_time_constant_s))
+    return target - (target - th0) * e >= 1.0 - DERATING_BAND
