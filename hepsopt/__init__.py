@@ -29,7 +29,13 @@ except KeyboardInterrupt:
 
     if _sys.argv[:1] == ["-m"]:
         print("hepsopt: interrupted", file=_sys.stderr)
-        raise SystemExit(130) from None
+        _sys.stderr.flush()
+        import os as _os
+
+        # not SystemExit: raised inside the import of the package runpy is about to run, it still let the
+        # interpreter end by SIGINT (returncode -2) in 6-7 of 40 runs interrupted 0.9-1.2 s after the start on
+        # a loaded machine; _exit(130) in none of 80 (nothing is computed yet: no output to keep or flush)
+        _os._exit(130)
     raise
 
 
