@@ -2,9 +2,8 @@
 
 States ``x = [s (m), v (m/s), E_batt (J)]``, and ``theta``, ``theta_h`` (-), the winding and housing
 temperatures of :mod:`hepsopt.physics.thermal`, in the phases built with ``thermal=True`` (the winding's bounded
-by 1: the solver
-uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`), and ``soc`` (-), the
-pack's state of charge, last with ``egress_battery = rint`` (:func:`battery_rates`); controls
+by 1: the solver uses them where the limit can bind, see :meth:`hepsopt.egress.EgressSolver.solve`), and
+``soc`` (-), the pack's state of charge, last with ``egress_battery = rint`` (:func:`battery_rates`); controls
 ``u = [T_wheel, T_prop, omega_slip]``: the motor torque (N*m) sent to the wheels and to the propeller and the
 wheel clutch's slip (rad/s). With ``drivetrain = single_motor`` (:func:`propulsion`) one motor turns at one speed:
 the propeller's while afloat, the wheels' plus the clutch's slip on the ground, where the propeller's torque
@@ -70,8 +69,8 @@ _SRC = NAMES.index("slipway_rolling_coefficient")
 
 
 def phase_states(thermal: bool, options: ModelOptions) -> tuple[str, ...]:
-    """The states of an egress phase: :data:`STATES`, the winding temperature ``theta`` with ``thermal``, and
-    the pack's state of charge :data:`SOC` last with ``egress_battery = rint``."""
+    """The states of an egress phase: :data:`STATES`, the winding and housing temperatures ``theta``, ``theta_h``
+    with ``thermal``, and the pack's state of charge :data:`SOC` last with ``egress_battery = rint``."""
     states = THERMAL_STATES if thermal else STATES
     return (*states, SOC) if options.egress_battery == "rint" else states
 
