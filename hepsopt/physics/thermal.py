@@ -21,13 +21,14 @@ Its constants follow from four vehicle fields and the loss map, so they scale wi
 - ``winding_time_constant_s`` = ``R_wh C_w`` (40 s) and ``housing_time_constant_s`` = ``R_ha C_h`` (900 s).
 
 Then the **continuous torque-speed curve** is where the steady winding temperature meets its limit
-(:func:`continuous_torque`), the **peak** lasts until the winding gets there (:func:`peak_duration`: 31 s at
-the packaged motor's peak from a warm start), and at the limit the controller derates the torque to what the
+(:func:`continuous_torque`), the **peak** lasts until the winding gets there (:func:`peak_duration`: 30.1 s
+at the packaged motor's peak from a warm start), and at the limit the controller derates the torque to what the
 winding can pass to its housing, ``k_c T^2 = (1 - theta_h) / R_wh`` (:func:`available_torque`). Floats or
 CasADi symbols; SI units.
 
 Validity: constant resistances and capacities, a constant coolant temperature and a copper resistance taken at
-one temperature (it rises 0.4 %/K); the losses of the map (a fit good to a few points of efficiency). Good for
+one temperature (it rises 0.4 %/K); the losses of the map (a fit good to a few points of efficiency, with no
+field-weakening current: above about 2,000 rpm the continuous curve reaches the peak envelope). Good for
 the seconds of an egress and the hours of a drive, with the time constants as stated (assumed, not measured).
 """
 
