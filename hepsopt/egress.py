@@ -108,8 +108,8 @@ def pack_balance(sol: Solution, states: tuple[str, ...], p: np.ndarray) -> dict[
     if egress_phases.SOC not in states:
         return {}
     i = states.index(egress_phases.SOC)
-    veh = Vehicle.from_vector(p[:len(NAMES)])
-    gen_w = float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("generator_output_W")])
+    veh, _, prob = egress_phases.split_parameters(p)
+    gen_w = float(prob["generator_output_W"])
     soc0, soc1 = float(sol.phases[0].x[i, 0]), float(sol.phases[-1].x[i, -1])
     chem = float(battery.chemical_energy_J(soc0, soc1, veh))
     generator_j = gen_w * sol.final_time
@@ -172,8 +172,8 @@ def add_battery_states(trajectories: list[Trajectory], p: np.ndarray, soc0: floa
     each sample step at its mean bus power (the E_batt difference over the step, exact) less the generator's output,
     stepped by :func:`hepsopt.physics.battery.step` (the mission simulator's pack). A guess and a check, not a
     solution: the OCP integrates the SOC with its collocation."""
-    veh = Vehicle.from_vector(p[:len(NAMES)])
-    gen = float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("generator_output_W")])
+    veh, _, prob = egress_phases.split_parameters(p)
+    gen = float(prob["generator_output_W"])
     soc = float(soc0)
     for traj in trajectories:
         t, e = traj.t, traj.states["E_batt"]
@@ -339,8 +339,8 @@ class EgressSolver:
         or the discharge limit, with the numbers; "" when it keeps both (or without the SOC)."""
         if egress_phases.SOC not in self.states or run.stalled:
             return ""
-        veh = Vehicle.from_vector(p[:len(NAMES)])
-        gen = float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("generator_output_W")])
+        veh, _, prob = egress_phases.split_parameters(p)
+        gen = float(prob["generator_output_W"])
         soc_end = float(run.trajectories[-1].states[egress_phases.SOC][-1])
         t = np.concatenate([tr.t for tr in run.trajectories])
         e = np.concatenate([tr.states["E_batt"] for tr in run.trajectories])

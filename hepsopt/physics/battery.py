@@ -77,8 +77,3 @@ def smooth_current(terminal_power_W: Any, soc: Any, vehicle: Any) -> Any:  # noq
     r = vehicle.battery_resistance_ohm
     disc = smax(ocv * ocv - 4.0 * r * terminal_power_W, DISCRIMINANT_FLOOR_V2, 1e-3)
     return 2.0 * terminal_power_W / (ocv + disc ** 0.5)
-
-
-def soc_rate(terminal_power_W: Any, soc: Any, vehicle: Any) -> Any:  # noqa: N803
-    """dSOC/dt (1/s) at a terminal power (W, > 0 drawn): ``-I / Q`` (:func:`smooth_current`)."""
-    return -smooth_current(terminal_power_W, soc, vehicle) / charge_capacity_C(vehicle)

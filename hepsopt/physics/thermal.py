@@ -107,24 +107,38 @@ def continuous_torque(omega_rad_s: Any, vehicle: Any) -> Any:
     return (smax(1.0 - core * net["R_ha"], 0.0) / (k_c * (net["R_wh"] + net["R_ha"]))) ** 0.5
 
 
-def _matrix(vehicle: Any) -> np.ndarray:
+def response(duration_s: Any, theta0: Any, theta_h0: Any, copper_W: Any, core_W: Any, vehicle: Any  # noqa: N803
+             ) -> tuple[Any, Any]:
+    """(theta, theta_h) after ``duration_s`` from (``theta0``, ``theta_h0``) under constant heat (W): the network's
+    exact response in closed form, each temperature its steady value plus two exponentials with the two (real,
+    negative) eigenvalues of its 2x2 matrix, their weights from the start's offsets and slopes. Floats or CasADi
+    symbols (the sizer's design rows)."""
+    import casadi as ca
+
     net = network(vehicle)
-    g = 1.0 / float(net["R_wh"])
-    c_w, c_h = float(net["C_w"]), float(net["C_h"])
-    return np.array([[-g / c_w, g / c_w], [g / c_h, -(g + 1.0 / float(net["R_ha"])) / c_h]])
+    a = 1.0 / (net["R_wh"] * net["C_w"])
+    b = 1.0 / (net["R_wh"] * net["C_h"])
+    c = 1.0 / (net["R_ha"] * net["C_h"])
+    trace, det = -(a + b + c), a * c
+    root = (trace * trace - 4.0 * det) ** 0.5
+    l1, l2 = 0.5 * (trace + root), 0.5 * (trace - root)
+    theta_h_ss = (copper_W + core_W) * net["R_ha"]
+    theta_ss = theta_h_ss + copper_W * net["R_wh"]
+    e1, e2 = ca.exp(l1 * duration_s), ca.exp(l2 * duration_s)
+
+    def mode(offset: Any, slope: Any) -> Any:  # offset(t) = w1 e^{l1 t} + w2 e^{l2 t}, w1 + w2 = offset(0)
+        w1 = (slope - l2 * offset) / (l1 - l2)
+        return w1 * e1 + (offset - w1) * e2
+
+    d_w, d_h = theta0 - theta_ss, theta_h0 - theta_h_ss
+    return (theta_ss + mode(d_w, a * (d_h - d_w)), theta_h_ss + mode(d_h, b * (d_w - d_h) - c * d_h))
 
 
 def step(theta: float, theta_h: float, copper_W: float, core_W: float, dt_s: float, vehicle: Any  # noqa: N803
          ) -> tuple[float, float]:
-    """The network's exact step over ``dt_s`` under constant heat (W): ``x(t) = x_ss + e^{A t}(x_0 - x_ss)``."""
-    import scipy.linalg
-
-    net = network(vehicle)
-    a = _matrix(vehicle)
-    b = np.array([copper_W / float(net["C_w"]), core_W / float(net["C_h"])])
-    x_ss = np.linalg.solve(a, -b)
-    x = x_ss + scipy.linalg.expm(a * dt_s) @ (np.array([theta, theta_h]) - x_ss)
-    return float(x[0]), float(x[1])
+    """The network's exact step over ``dt_s`` under constant heat (W) (:func:`response`, as floats)."""
+    th, th_h = response(dt_s, theta, theta_h, copper_W, core_W, vehicle)
+    return float(th), float(th_h)
 
 
 def integrate(t: Any, torque_nm: Any, omega_rad_s: Any, theta0: float, theta_h0: float, vehicle: Any
@@ -147,25 +161,10 @@ def integrate(t: Any, torque_nm: Any, omega_rad_s: Any, theta0: float, theta_h0:
 
 
 def winding_after(duration_s: Any, copper_W: Any, core_W: Any, vehicle: Any) -> Any:  # noqa: N803
-    """The winding's temperature after ``duration_s`` under constant heat (W) from the initial temperatures: the
-    network's exact response in closed form, ``theta(t) = theta_ss + c_1 e^{l_1 t} + c_2 e^{l_2 t}`` with the two
-    (real, negative) eigenvalues of its 2x2 matrix. Floats or CasADi symbols (the sizer's design rows)."""
-    import casadi as ca
-
-    net = network(vehicle)
-    a = 1.0 / (net["R_wh"] * net["C_w"])
-    b = 1.0 / (net["R_wh"] * net["C_h"])
-    c = 1.0 / (net["R_ha"] * net["C_h"])
-    trace, det = -(a + b + c), a * c
-    root = (trace * trace - 4.0 * det) ** 0.5
-    l1, l2 = 0.5 * (trace + root), 0.5 * (trace - root)
-    theta_h_ss = (copper_W + core_W) * net["R_ha"]
-    theta_ss = theta_h_ss + copper_W * net["R_wh"]
-    d_w = vehicle.initial_winding_temperature - theta_ss
-    d_h = vehicle.initial_housing_temperature - theta_h_ss
-    slope = a * (d_h - d_w)  # d(theta)/dt at the start
-    c1 = (slope - l2 * d_w) / (l1 - l2)
-    return theta_ss + c1 * ca.exp(l1 * duration_s) + (d_w - c1) * ca.exp(l2 * duration_s)
+    """The winding's temperature after ``duration_s`` under constant heat (W) from the vehicle's initial
+    temperatures (:func:`response`). Floats or CasADi symbols."""
+    return response(duration_s, vehicle.initial_winding_temperature, vehicle.initial_housing_temperature,
+                    copper_W, core_W, vehicle)[0]
 
 
 def _peak_heat(vehicle: Any) -> tuple[Any, Any]:
