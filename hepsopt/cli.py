@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import sqlite3
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from . import __version__
 from .errors import HepsoptError, InputError
@@ -195,6 +197,34 @@ def cmd_size_energy(args: argparse.Namespace) -> int:
     return 0
 
 
+def _size_compare(args: argparse.Namespace, spec: Any, model: str, out: Path) -> int:
+    """``size`` on a file with ``compare_drivetrains``: each topology sized into ``out/<topology>/``, then
+    ``comparison.json`` and the comparison's lines; exit 3 when no topology can meet the requirements."""
+    from .errors import InfeasibleError
+    from .outdir import write_text
+    from .sizing_compare import compare_drivetrains
+    from .sizing_report import format_summary, plot_sizing, write_sizing
+
+    if args.pareto is not None:
+        raise InputError("--pareto traces one topology's front: not with compare_drivetrains (size each with "
+                         "drivetrain = ...)")
+    cmp = compare_drivetrains(spec, model, grid=not args.no_grid,
+                              progress=lambda msg: print(f"size: {msg}", file=sys.stderr))
+    for topology, res in cmp.results.items():
+        sub, one = out / topology, cmp.sizers[topology].spec
+        write_sizing(res, one, model, sub)
+        if res.status == "optimal":
+            plot_sizing(res, one, cmp.sizers[topology], sub)
+            print(format_summary(res, one))
+    write_text(out / "comparison.json", json.dumps(cmp.as_dict(), indent=2) + "\n")
+    print(cmp.format())
+    print(f"wrote {out}/comparison.json and each topology's sizing under {out}/<topology>/")
+    if not cmp.lighter:
+        raise InfeasibleError("infeasible: no drivetrain meets the requirements: " + "; ".join(
+            f"{k}: {r.diagnosis}" for k, r in cmp.results.items()) + f" (wrote {out}/comparison.json)")
+    return 0 if all(r.verification.get("all_met", False) for r in cmp.sized.values()) else 4
+
+
 def cmd_size(args: argparse.Namespace) -> int:
     from .errors import InfeasibleError, SolverError
     from .problems import _kind, find_problem
@@ -213,6 +243,8 @@ def cmd_size(args: argparse.Namespace) -> int:
         raise InputError(f"--pareto {args.pareto}: allowed 2 to 50 points")
     model = args.model or spec.model
     out = _out_dir(args, "size", spec.name if model == spec.model else f"{spec.name}_{model}")
+    if spec.compare_drivetrains:
+        return _size_compare(args, spec, model, out)
     sizer = Sizer(spec, model)
     res = sizer.run(pareto=args.pareto or 0, grid=not args.no_grid,
                     progress=lambda msg: print(f"size: {msg}", file=sys.stderr))

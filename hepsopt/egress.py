@@ -36,7 +36,7 @@ from .ocp.solution import PhaseSolution, Solution
 from .physics import battery, slipway, thermal, validity
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import wheel_force_from_torque
+from .physics.powertrain import propeller_motor, wheel_force_from_torque
 from .problems import Problem
 from .simulate import ControlLaw, Trajectory, simulate
 from .vehicle import NAMES, Vehicle
@@ -146,11 +146,17 @@ def limits_exceeded(outputs: list[dict[str, np.ndarray]], phase_names: tuple[str
 def add_winding(outputs: list[dict[str, np.ndarray]], vehicle: Vehicle) -> None:
     """Add the winding and housing temperatures ``theta``, ``theta_h`` along the phases' outputs (from the heat of
     their motor torque and speed), phase after phase from the vehicle's initial temperatures
-    (:func:`hepsopt.physics.thermal.integrate`)."""
-    x = (float(vehicle.initial_winding_temperature), float(vehicle.initial_housing_temperature))
-    for o in outputs:
-        o["theta"], o["theta_h"] = thermal.integrate(o["t"], o["T_motor"], o["omega_motor"], *x, vehicle)
-        x = (float(o["theta"][-1]), float(o["theta_h"][-1]))
+    (:func:`hepsopt.physics.thermal.integrate`); where the outputs have a propeller motor (``T_prop_motor``,
+    ``drivetrain = two_motors``), its ``theta_p``, ``theta_ph`` too."""
+    x0 = (float(vehicle.initial_winding_temperature), float(vehicle.initial_housing_temperature))
+    motors = [("theta", "theta_h", "T_motor", "omega_motor", vehicle)]
+    if outputs and "T_prop_motor" in outputs[0]:
+        motors.append(("theta_p", "theta_ph", "T_prop_motor", "omega_prop_motor", propeller_motor(vehicle)))
+    for th, th_h, torque, omega, machine in motors:
+        x = x0
+        for o in outputs:
+            o[th], o[th_h] = thermal.integrate(o["t"], o[torque], o[omega], *x, machine)
+            x = (float(o[th][-1]), float(o[th_h][-1]))
 
 
 def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle, p: np.ndarray) -> Solution | None:
@@ -162,7 +168,8 @@ def _with_winding(guess: Solution | None, solver: EgressSolver, vehicle: Vehicle
     outputs = [solver.phase_outputs(k, guess, p, states=states) for k in range(len(guess.phases))]
     add_winding(outputs, vehicle)
     n = len(egress_phases.STATES)
-    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x[:n], o["theta"], o["theta_h"], ph.x[n:]]),
+    temps = [k for k in solver.states if k.startswith("theta")]
+    return Solution([dataclasses.replace(ph, x=np.vstack([ph.x[:n], *[o[k] for k in temps], ph.x[n:]]),
                                          state_names=solver.states)
                      for ph, o in zip(guess.phases, outputs, strict=True)])
 
@@ -269,6 +276,9 @@ class EgressSolver:
         if self.thermal_bound:
             e += [x0[3] - veh.initial_winding_temperature, x0[4] - veh.initial_housing_temperature]
             names += ["theta0", "theta_h0"]
+            if "theta_p" in self.states:  # the propeller motor starts at the same temperatures
+                e += [x0[5] - veh.initial_winding_temperature, x0[6] - veh.initial_housing_temperature]
+                names += ["theta_p0", "theta_ph0"]
         i_soc = self.states.index(egress_phases.SOC) if egress_phases.SOC in self.states else -1
         if i_soc >= 0:
             e.append(x0[i_soc] - veh.soc_initial)
@@ -286,8 +296,9 @@ class EgressSolver:
                 objective = battery.chemical_energy_J(x0[i_soc], xf[nx * (n - 1) + i_soc], veh)
         else:
             objective = ca.sum1(durations)
-            if self.options.drivetrain == "single_motor":
-                # equal least times (a clutch that slips where the wheels are at their grip anyway): the least energy
+            if self.options.drivetrain in ("single_motor", "two_motors"):
+                # equal least times (a clutch that slips where the wheels are at their grip anyway; a propeller motor
+                # turning a propeller out of the water): the least energy
                 objective = objective + TIME_ENERGY_TIE_S_PER_J * xf[nx * (n - 1) + 2]
         phases = [egress_phases.with_scales(mp.ocp, t, sc)
                   for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
@@ -314,6 +325,7 @@ class EgressSolver:
         s0, v0, e0 = float(start), float(p[len(NAMES) + egress_phases.PROBLEM_NAMES.index("start_speed_m_s")]), 0.0
         th0 = float(p[NAMES.index("initial_winding_temperature")])
         thh0 = float(p[NAMES.index("initial_housing_temperature")])
+        prop_th = (th0, thh0)
         trajs: list[Trajectory] = []
         t_total = 0.0
         for mp, s_end in zip(self.phases, ends, strict=True):
@@ -321,7 +333,7 @@ class EgressSolver:
             traj = simulate(mp.simulator_phase, egress_phases.phase_vehicle(mp.name, p), self.options,
                             angle_rad=float(p[len(NAMES)]), s0=s0, v0=v_start, t_end=600.0,
                             s_end=float(s_end), control=ControlLaw(mp.envelope_law, p), n_out=200, eps=self.eps,
-                            rtol=rtol, atol=0.1 * rtol, theta0=th0, theta_h0=thh0)
+                            rtol=rtol, atol=0.1 * rtol, theta0=th0, theta_h0=thh0, prop_temperatures=prop_th)
             traj.states["E_batt"] = traj.states["E_batt"] + e0
             traj.t = traj.t + t_total
             trajs.append(traj)
@@ -330,6 +342,8 @@ class EgressSolver:
             t_total = float(traj.t[-1])
             s0, v0, e0 = float(s_end), float(traj.v[-1]), float(traj.states["E_batt"][-1])
             th0, thh0 = float(traj.states["theta"][-1]), float(traj.states["theta_h"][-1])
+            if "theta_p" in traj.states:
+                prop_th = (float(traj.states["theta_p"][-1]), float(traj.states["theta_ph"][-1]))
         if egress_phases.SOC in self.states:
             add_battery_states(trajs, p, float(p[NAMES.index("soc_initial")]))
         return EnvelopeRun(trajs, t_total, False)
@@ -360,6 +374,7 @@ class EgressSolver:
         s_stall = float(traj.s[-1])
         at = {"s": s_stall, "v": 1e-3, "E_batt": 0.0, "theta": float(traj.states["theta"][-1]),
               "theta_h": float(traj.states["theta_h"][-1]),
+              **{k: float(traj.states[k][-1]) for k in ("theta_p", "theta_ph") if k in traj.states},
               egress_phases.SOC: float(p[NAMES.index("soc_initial")])}
         x = np.array([at[n] for n in self.states])
         u = np.asarray(mp.policy(x, p)).ravel()
@@ -453,7 +468,8 @@ class EgressSolver:
                 guess.final_time if guess is not None else start.final_time_s)  # type: ignore[union-attr]
             if problem.objective == "energy":
                 horizon = max(horizon, problem.si()["max_time_s"])
-            if thermal.can_reach_limit(horizon, vehicle):
+            machines = [vehicle, *([propeller_motor(vehicle)] if self.options.drivetrain == "two_motors" else [])]
+            if any(thermal.can_reach_limit(horizon, machine) for machine in machines):
                 # long enough for the winding limit to act: the phases with the winding temperature, bounded
                 # (kept out of the others: an extra state that cannot bind only makes IPOPT's path fragile,
                 # measured at mu = 0.35 and at 10 deg, mu = 0.6)
@@ -682,7 +698,12 @@ class EgressSolver:
                     "prop_speed": veh.max_speed_rad_s, "wheel_speed": veh.max_speed_rad_s,
                     "traction": max(float(np.max(out.get("F_traction_max", 0.0))), 1.0),
                     "front_load": veh.weight_N, "battery_discharge": 1e3 * veh.battery_discharge_power_kw,
-                    "battery_charge": 1e3 * veh.battery_charge_power_kw, "soc_low": 1.0, "soc_high": 1.0}
+                    "battery_charge": 1e3 * veh.battery_charge_power_kw, "soc_low": 1.0, "soc_high": 1.0,
+                    "bus_power": 1e3 * veh.battery_discharge_power_kw}
+            if "T_max_prop_motor" in out:  # the propeller motor's (drivetrain = two_motors)
+                pm = propeller_motor(veh)
+                size.update({"prop_torque": pm.max_torque_nm, "prop_power": pm.peak_power_W,
+                             "prop_speed": pm.max_speed_rad_s})
             for r, name in enumerate(mp.ocp.path_names):
                 unit, factor = egress_phases.PATH_UNITS[name]
                 value = excess[r].ravel() * factor
@@ -699,7 +720,9 @@ class EgressSolver:
         compare the states at every node and the arrival time at the end distance; check the path limits
         between the points (:meth:`limits_between_points`, given the solution's ``outputs`` if there)."""
         scale = np.max([np.abs(ph.x).max(axis=1) for ph in sol.phases], axis=0)
-        scale = np.maximum(scale, np.array([1.0, 0.1, 1.0, 0.1, 0.1, 0.1])[:scale.size])
+        floor = np.full(scale.size, 0.1)  # 0.1 for the speed, the temperatures and the SOC
+        floor[[0, 2]] = 1.0  # 1 m, 1 J
+        scale = np.maximum(scale, floor)
         x0 = sol.phases[0].x[:, 0].copy()
         worst = 0.0
         per_phase = []

@@ -32,17 +32,26 @@ import numpy as np
 
 from . import phases
 from .ocp.multiphase import Phase
-from .physics import battery, propeller, slipway
+from .physics import battery, motor, propeller, slipway
 from .physics.model_vehicle import effective_vehicle
 from .physics.options import ModelOptions
-from .physics.powertrain import DRIVETRAIN_RANGES, envelope_torque, wheel_force_from_torque, wheel_motor_speed
+from .physics.powertrain import (
+    DRIVETRAIN_RANGES,
+    envelope_torque,
+    propeller_motor,
+    wheel_force_from_torque,
+    wheel_motor_speed,
+)
 from .physics.smooth import smax, smin
-from .simulate import LAW_STATES, phase_functions, thermal_vehicle
+from .simulate import CONTROL_NAMES as CONTROL_NAMES_SIM
+from .simulate import LAW_STATES, phase_functions, state_names, thermal_vehicle
 from .vehicle import NAMES, Vehicle
 
 STATES = ("s", "v", "E_batt")
 #: the states of a phase that carries the winding temperature
 THERMAL_STATES = (*STATES, "theta", "theta_h")
+#: the propeller motor's winding and housing temperatures (-), after the motor's with ``drivetrain = two_motors``
+PROP_MOTOR_TEMPERATURES = ("theta_p", "theta_ph")
 #: the pack's state of charge (-), the last state of a phase with ``egress_battery = rint``
 SOC = "soc"
 #: the motor torques (N*m) to the wheels and to the propeller, and the slip of the wheel clutch (rad/s, motor side:
@@ -61,6 +70,7 @@ TORQUE_EPS = 1e-6
 _TORQUE, _POWER, _SPEED, _FORCE = 100.0, 1.0e4, 1.0e3, 1.0e3
 #: per path row of a phase (:func:`egress_phase`): its unit and the factor from the NLP's scaled row to it
 PATH_UNITS = {"torque": ("N*m", _TORQUE), "power": ("W", _POWER), "prop_speed": ("rad/s", _SPEED),
+              "prop_torque": ("N*m", _TORQUE), "prop_power": ("W", _POWER), "bus_power": ("W", _POWER),
               "wheel_speed": ("rad/s", _SPEED), "traction": ("N", _FORCE), "front_load": ("N", _FORCE),
               "battery_discharge": ("W", _POWER), "battery_charge": ("W", _POWER), "soc_low": ("-", 1.0),
               "soc_high": ("-", 1.0)}
@@ -68,10 +78,19 @@ _RC = NAMES.index("rolling_coefficient")
 _SRC = NAMES.index("slipway_rolling_coefficient")
 
 
+def law_states(thermal: bool, options: ModelOptions) -> tuple[str, ...]:
+    """The states a phase's control law and the simulator see: :data:`STATES`, with ``thermal`` the winding and
+    housing temperatures ``theta``, ``theta_h`` (and the propeller motor's, :data:`PROP_MOTOR_TEMPERATURES`, with
+    ``drivetrain = two_motors``)."""
+    if not thermal:
+        return STATES
+    return (*THERMAL_STATES, *PROP_MOTOR_TEMPERATURES) if options.drivetrain == "two_motors" else THERMAL_STATES
+
+
 def phase_states(thermal: bool, options: ModelOptions) -> tuple[str, ...]:
-    """The states of an egress phase: :data:`STATES`, the winding and housing temperatures ``theta``, ``theta_h``
-    with ``thermal``, and the pack's state of charge :data:`SOC` last with ``egress_battery = rint``."""
-    states = THERMAL_STATES if thermal else STATES
+    """The states of an egress phase: :func:`law_states`, and the pack's state of charge :data:`SOC` last with
+    ``egress_battery = rint``."""
+    states = law_states(thermal, options)
     return (*states, SOC) if options.egress_battery == "rint" else states
 
 
@@ -141,6 +160,13 @@ def immersion(phase: str, s: Any, veh: Any, angle: Any, options: ModelOptions, e
     return 0.0
 
 
+def bus_limit_W(veh: Any, prob: dict[str, Any]) -> Any:  # noqa: N802
+    """The most the DC bus can give the motors (W): the pack's discharge limit and the generator's output
+    (``generator_output_kw``, with ``egress_battery = rint``; else 0). With ``drivetrain = two_motors`` their
+    electrical powers together stay within it."""
+    return 1e3 * veh.battery_discharge_power_kw + prob["generator_output_W"]
+
+
 #: the smoothing (rev/s) of max(n_motor, n_freewheel) in the propeller's speed on the ground (one motor)
 FREEWHEEL_EPS = 1e-3
 
@@ -169,13 +195,16 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
     ``T_prop`` is held at zero there). ``P_shaft = (T_wheel + T_prop) omega_motor``; the wheel clutch turns
     ``T_wheel omega_slip`` into heat (``P_clutch_loss``). ``paper``: each torque at its own motor-side speed
     (``P_shaft = T_wheel omega_wheel + T_prop omega_prop``; not one machine), ``omega_motor`` reported as the
-    wheels' on the ground and the propeller's afloat."""
+    wheels' on the ground and the propeller's afloat. ``two_motors``: two machines, two shafts: the wheel motor
+    (``T_motor = T_wheel`` at ``omega_motor``, the wheels' motor-side speed; standing afloat) and the propeller motor
+    (``T_prop_motor = T_prop`` at ``omega_prop_motor = omega_prop``), ``P_shaft`` the sum of their shaft powers."""
     s, v = x[0], x[1]
     t_wheel, t_prop, slip = u[0], u[1], u[2]
     eta, g_w = veh.driveline_efficiency, veh.propeller_gear_ratio
     omega_w = wheel_motor_speed(v, veh.wheel_gear_ratio, veh.wheel_radius_m)
     f_wheel = wheel_force_from_torque(t_wheel, veh.wheel_gear_ratio, veh.wheel_radius_m, eta)
     one_shaft_ground = options.drivetrain == "single_motor" and phase != "water"
+    two = options.drivetrain == "two_motors"
     if one_shaft_ground:
         omega_m = omega_w + slip
         n = ground_propeller_speed(v, omega_m, veh)
@@ -187,7 +216,13 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
     thrust = share * propeller.open_water_thrust(n, v, veh)
     if phase == "water":
         f_wheel = 0.0 * v
-    if one_shaft_ground:
+    prop_motor: dict[str, Any] = {"T_prop_motor": 0.0 * v, "omega_prop_motor": 0.0 * v}
+    if two:
+        omega_m = omega_w if phase != "water" else 0.0 * v  # afloat the wheel motor stands
+        power, clutch_loss = t_wheel * omega_m + t_prop * omega_p, 0.0 * v
+        prop_motor = {"T_prop_motor": t_prop + 0.0 * v, "omega_prop_motor": omega_p + 0.0 * v,
+                      "P_shaft_wheel_motor": t_wheel * omega_m, "P_shaft_prop_motor": t_prop * omega_p}
+    elif one_shaft_ground:
         power = (t_wheel + t_prop) * omega_m
         clutch_loss = t_wheel * slip
     elif options.drivetrain == "single_motor":
@@ -197,8 +232,9 @@ def propulsion(phase: str, x: Any, u: Any, veh: Any, angle: Any, options: ModelO
         power = t_wheel * omega_w + t_prop * omega_p
         clutch_loss = 0.0 * v
     return {"F_wheel": f_wheel, "thrust": thrust, "P_shaft": power, "omega_wheel": omega_w, "omega_prop": omega_p,
-            "omega_motor": omega_m, "n_prop": n, "immersion": share + 0.0 * v, "T_motor": t_wheel + t_prop,
-            "T_prop": t_prop + 0.0 * v, "P_clutch_loss": clutch_loss}
+            "omega_motor": omega_m, "n_prop": n, "immersion": share + 0.0 * v,
+            "T_motor": t_wheel + (0.0 if two else t_prop), "T_prop": t_prop + 0.0 * v, "P_clutch_loss": clutch_loss,
+            **prop_motor}
 
 
 @dataclass
@@ -241,22 +277,37 @@ def _envelope_torques(phase: str, x: Any, p: Any, options: ModelOptions, eps: fl
     """The full-envelope law: the torque split (wheels first or propeller first) of the larger push, and (one
     motor) the wheel clutch's slip that lets the motor turn the propeller faster than the wheels. ``x``: the
     law's states (:data:`STATES`, or :data:`THERMAL_STATES`: the winding temperature derates the torque)."""
-    veh, angle, _ = split_parameters(p, options)
-    if x.numel() > len(STATES):
-        veh = thermal_vehicle(veh, x[3], x[4], options)  # the torque the controller allows at these temperatures
+    veh, angle, prob = split_parameters(p, options)
+    if x.numel() > len(STATES):  # the torque the controller allows at these temperatures
+        veh = thermal_vehicle(veh, x[3], x[4], options, *([x[5], x[6]] if x.numel() > len(THERMAL_STATES) else []))
     v = x[1]
     eta = veh.driveline_efficiency
     t_max, p_max = veh.max_torque_nm, veh.peak_power_W
     omega_w = wheel_motor_speed(smax(v, 1e-3), veh.wheel_gear_ratio, veh.wheel_radius_m)
+    two = options.drivetrain == "two_motors"
+    pm = propeller_motor(veh)
     if phase == "water":
-        return ca.vertcat(0.0, _prop_envelope(v, veh, t_max, p_max), 0.0)
+        motor_ = pm if two else veh
+        return ca.vertcat(0.0, _prop_envelope(v, veh, motor_.max_torque_nm, motor_.peak_power_W,
+                                              motor_.max_speed_rad_s / (2.0 * math.pi * veh.propeller_gear_ratio)),
+                          0.0)
     t_grip = 1e9 * t_max
     if options.traction_limit == "on":
-        f = _simulated(phase, x, ca.DM.zeros(5), p, options, eps)
+        f = _simulated(phase, x, ca.DM.zeros(len(CONTROL_NAMES_SIM)), p, options, eps)
         t_grip = smax(f["F_traction_max"] * veh.wheel_radius_m / (eta * veh.wheel_gear_ratio), 0.0)
     t_cap = smin(smin(t_max, p_max / omega_w), t_grip)
     if phase == "land":
         return ca.vertcat(t_cap, 0.0, 0.0)
+    if two:
+        # the wheel motor at its envelope, the propeller motor at its own within what the bus has left (its loss
+        # taken as 15 % of its shaft power) while the propeller is in the water
+        wheel_el = (t_cap * omega_w + motor.loss_W(t_cap, omega_w, veh) if options.motor_losses == "map"
+                    else t_cap * omega_w / veh.motor_efficiency)
+        budget = smax(0.85 * (bus_limit_W(veh, prob) - wheel_el), 0.0)
+        t_prop = _prop_envelope(v, veh, pm.max_torque_nm, smin(pm.peak_power_W, budget),
+                                pm.max_speed_rad_s / (2.0 * math.pi * veh.propeller_gear_ratio))
+        share = propulsion(phase, x, ca.vertcat(t_cap, t_prop, 0.0), veh, angle, options, eps)["immersion"]
+        return ca.vertcat(t_cap, ca.if_else(share > 1e-9, t_prop, 0.0), 0.0)
     if options.drivetrain == "single_motor":
         return _single_motor_split(phase, x, veh, angle, options, eps, omega_w, t_grip)
     wheels_first = ca.vertcat(t_cap, _prop_envelope(v, veh, smax(t_max - t_cap, 0.0),
@@ -308,11 +359,13 @@ def _simulated(phase: str, x: Any, u_sim: Any, p: Any, options: ModelOptions, ep
     """The simulator's forces at (x, u_sim): the one place the phase physics is evaluated. ``x``: the law's
     states (:data:`STATES` or :data:`THERMAL_STATES`)."""
     rhs, _, _, _, names = phase_functions(simulator_phase(phase, options), options, eps)
-    thermal = x.numel() > len(STATES)
-    x_sim = ca.vertcat(x[0], x[1], x[2], 0.0, x[3] if thermal else 0.0, x[4] if thermal else 0.0)
-    xdot, outs = rhs(x_sim, u_sim, simulator_parameters(phase, p))
-    out = {n: outs[i] for i, n in enumerate(names)}
-    out["xdot"] = ca.vertcat(*[xdot[i] for i in (LAW_STATES if thermal else LAW_STATES[:3])])
+    n = x.numel()
+    x_sim = [0.0] * len(state_names(options))
+    for k in range(n):
+        x_sim[LAW_STATES[k]] = x[k]
+    xdot, outs = rhs(ca.vertcat(*x_sim), u_sim, simulator_parameters(phase, p))
+    out = {name: outs[i] for i, name in enumerate(names)}
+    out["xdot"] = ca.vertcat(*[xdot[i] for i in LAW_STATES[:n]])
     return out
 
 
@@ -323,36 +376,45 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     With ``egress_battery = rint`` the pack's state of charge is the last state (:func:`battery_rates`): the
     control law and the simulator see the others (``law_states``)."""
     states = phase_states(thermal, options)
-    law_states = THERMAL_STATES if thermal else STATES
+    law = law_states(thermal, options)
     x = ca.SX.sym("x", len(states))
-    x_law = x[:len(law_states)]
+    x_law = x[:len(law)]
     u = ca.SX.sym("u", len(CONTROLS))
     p = ca.SX.sym("p", len(PARAMETER_NAMES))
     veh, angle, prob = split_parameters(p, options)
     prop = propulsion(phase, x_law, u, veh, angle, options, eps)
-    u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"], prop["T_motor"], prop["omega_motor"])
+    u_sim = ca.vertcat(prop["F_wheel"], prop["thrust"], prop["P_shaft"], prop["T_motor"], prop["omega_motor"],
+                       prop["T_prop_motor"], prop["omega_prop_motor"])
     forces = _simulated(phase, x_law, u_sim, p, options, eps)
     xdot = forces["xdot"]
     battery_out: dict[str, Any] = {}
     if SOC in states:
-        battery_out = battery_rates(xdot[2], x[len(law_states)], prob["generator_output_W"], veh)
+        battery_out = battery_rates(xdot[2], x[len(law)], prob["generator_output_W"], veh)
         xdot = ca.vertcat(xdot, battery_out.pop("soc_rate"))
     dynamics = ca.Function(f"{phase}_dynamics", [x, u, p], [xdot])
     t_max, p_max, w_max = veh.max_torque_nm, veh.peak_power_W, veh.max_speed_rad_s
+    two = options.drivetrain == "two_motors"
+    pm = propeller_motor(veh)
+    wheel_power = prop["P_shaft_wheel_motor"] if two else prop["P_shaft"]
     g: list[tuple[str, Any, float]] = [("torque", (prop["T_motor"] - t_max) / _TORQUE, -np.inf),
-                                       ("power", (prop["P_shaft"] - p_max) / _POWER, -np.inf)]
+                                       ("power", (wheel_power - p_max) / _POWER, -np.inf)]
     prop_on_land = options.propeller_immersion != "afloat_full"
     one_shaft = options.drivetrain == "single_motor"
     prop_driven = phase != "land" or prop_on_land
+    if two and prop_driven:  # the propeller motor's own envelope
+        g += [("prop_torque", (prop["T_prop_motor"] - pm.max_torque_nm) / _TORQUE, -np.inf),
+              ("prop_power", (prop["P_shaft_prop_motor"] - pm.peak_power_W) / _POWER, -np.inf)]
     if prop_driven and (phase == "water" or not one_shaft):
-        g.append(("prop_speed", (prop["omega_prop"] - w_max) / _SPEED, -np.inf))
+        g.append(("prop_speed", (prop["omega_prop"] - (pm.max_speed_rad_s if two else w_max)) / _SPEED, -np.inf))
     if phase != "water":
         g.append(("wheel_speed", (prop["omega_motor"] - w_max) / _SPEED, -np.inf))
         if options.traction_limit == "on":
             g.append(("traction", (prop["F_wheel"] - forces["F_traction_max"]) / _FORCE, -np.inf))
         g.append(("front_load", -forces["N_front"] / _FORCE, -np.inf))
+    if two and SOC not in states:  # both motors on one bus (with the SOC, its discharge row below)
+        g.append(("bus_power", (forces["P_electric"] - bus_limit_W(veh, prob)) / _POWER, -np.inf))
     if SOC in states:
-        soc = x[len(law_states)]
+        soc = x[len(law)]
         g += [("battery_discharge", (battery_out["P_battery"] - 1e3 * veh.battery_discharge_power_kw) / _POWER,
                -np.inf),
               ("battery_charge", (-battery_out["P_battery"] - 1e3 * veh.battery_charge_power_kw) / _POWER, -np.inf),
@@ -363,9 +425,13 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
              **{k: prop[k] for k in ("T_prop", "T_motor", "omega_motor", "omega_wheel", "omega_prop", "n_prop",
                                      "immersion", "P_clutch_loss")},
              "thrust_net": prop["thrust"], "P_shaft": prop["P_shaft"],
-             "T_max": envelope_torque(prop["omega_motor"], t_max, p_max) if one_shaft else t_max, "P_max": p_max,
-             "P_batt": smax(forces["P_electric"], 0.0, eps), **battery_out}
-    if phase != "water" and not one_shaft and prop_driven:
+             "T_max": envelope_torque(prop["omega_motor"], t_max, p_max) if one_shaft or two else t_max,
+             "P_max": p_max, "P_batt": smax(forces["P_electric"], 0.0, eps), **battery_out}
+    if two:
+        extra.update({k: prop[k] for k in ("T_prop_motor", "omega_prop_motor", "P_shaft_wheel_motor",
+                                           "P_shaft_prop_motor")})
+        extra["T_max_prop_motor"] = envelope_torque(prop["omega_prop_motor"], pm.max_torque_nm, pm.peak_power_W)
+    if phase != "water" and options.drivetrain == "paper" and prop_driven:
         # the paper's two speeds: where the propeller takes torque, its motor-side speed over the wheels'
         ratio = prop["omega_prop"] / smax(prop["omega_motor"], 1e-3)
         extra[DRIVETRAIN_RANGES[0].output_name] = ca.if_else(u[1] > 1e-3, ratio, 0.0)
@@ -383,9 +449,10 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
     u_ub = np.array([0.0 if phase == "water" else inf,
                      0.0 if (phase == "land" and not prop_on_land) or (one_shaft and phase != "water") else inf,
                      inf if slips else 0.0])
-    lb = {"s": -inf, "v": 0.0, "E_batt": 0.0, "theta": 0.0, "theta_h": 0.0, SOC: 0.0}
-    ub = {"s": inf, "v": inf, "E_batt": inf, "theta": 1.0, "theta_h": inf, SOC: 1.0}
-    scale = {"s": 10.0, "v": 2.0, "E_batt": 1.0e4, "theta": 1.0, "theta_h": 1.0, SOC: 1.0}
+    lb = {"s": -inf, "v": 0.0, "E_batt": 0.0, "theta": 0.0, "theta_h": 0.0, "theta_p": 0.0, "theta_ph": 0.0, SOC: 0.0}
+    ub = {"s": inf, "v": inf, "E_batt": inf, "theta": 1.0, "theta_h": inf, "theta_p": 1.0, "theta_ph": inf, SOC: 1.0}
+    scale = {"s": 10.0, "v": 2.0, "E_batt": 1.0e4, "theta": 1.0, "theta_h": 1.0, "theta_p": 1.0, "theta_ph": 1.0,
+             SOC: 1.0}
     ocp_phase = Phase(
         name=phase, state_names=states, control_names=CONTROLS, dynamics=dynamics,
         state_lb=np.array([lb[n] for n in states]), state_ub=np.array([ub[n] for n in states]),
@@ -393,8 +460,8 @@ def egress_phase(phase: str, options: ModelOptions, eps: float = DEFAULT_EPS, th
         state_scale=np.array([scale[n] for n in states]), control_scale=np.array([50.0, 20.0, 100.0]),
         path=path, path_lb=np.array([lo for _, _, lo in g]), path_ub=np.zeros(len(g)),
         path_names=tuple(n for n, _, _ in g), duration_bounds=(1e-2, 1e3), duration_scale=5.0)
-    xl = ca.SX.sym("x_law", len(law_states))
-    x_of_law = ca.vertcat(xl, ca.DM.zeros(len(states) - len(law_states)))
+    xl = ca.SX.sym("x_law", len(law))
+    x_of_law = ca.vertcat(xl, ca.DM.zeros(len(states) - len(law)))
     envelope_law = ca.Function(f"{phase}_envelope_law", [xl, p], [to_sim(x_of_law, policy(x_of_law, p), p)])
     return EgressPhase(phase, ocp_phase, to_sim, policy, outputs, output_names, eps, envelope_law,
                        simulator_phase(phase, options), states)
@@ -416,7 +483,9 @@ def phase_scales(duration_s: float, state_magnitude: np.ndarray) -> tuple[np.nda
     """The (state scale, duration scale) of a phase from a guess: its states' largest magnitudes and its
     duration, floored (0.1 m, 0.1 m/s, 10 J, 0.1 for the temperatures and the SOC; 0.01 s)."""
     mag = np.asarray(state_magnitude, float)
-    return np.maximum(mag, np.array([0.1, 0.1, 10.0, 0.1, 0.1, 0.1])[:mag.size]), max(float(duration_s), 1e-2)
+    floor = np.full(mag.size, 0.1)
+    floor[2:3] = 10.0
+    return np.maximum(mag, floor), max(float(duration_s), 1e-2)
 
 
 def with_scales(phase: Phase, duration_s: float, state_scale: np.ndarray) -> Phase:

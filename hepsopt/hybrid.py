@@ -356,11 +356,13 @@ class Powertrain:
         gw = veh.propeller_gear_ratio
         torque = float(propeller.torque_from_speed(n, speed, veh)) / (veh.driveline_efficiency * gw)
         p_shaft = torque * 2.0 * math.pi * gw * n
-        if p_shaft > veh.peak_power_W * (1 + 1e-9) or torque > veh.max_torque_nm * (1 + 1e-9):
+        machine = powertrain.propeller_motor(veh) if opts.drivetrain == "two_motors" else veh  # the one that drives it
+        if p_shaft > machine.peak_power_W * (1 + 1e-9) or torque > machine.max_torque_nm * (1 + 1e-9):
+            which = "the propeller motor" if machine is not veh else "the motor"
             raise InfeasibleError(f"infeasible: water speed {3.6 * speed:g} km/h needs {p_shaft / 1e3:.2f} kW and "
-                                  f"{torque:.1f} N*m: beyond the motor ({veh.peak_power_kw:g} kW, "
-                                  f"{veh.max_torque_nm:g} N*m)")
-        p_el = float(motor.electrical_power_W(p_shaft, 2.0 * math.pi * gw * n, veh, opts.motor_losses))
+                                  f"{torque:.1f} N*m: beyond {which} ({machine.peak_power_kw:g} kW, "
+                                  f"{machine.max_torque_nm:g} N*m)")
+        p_el = float(motor.electrical_power_W(p_shaft, 2.0 * math.pi * gw * n, machine, opts.motor_losses))
         return r_t, p_shaft, p_shaft * veh.driveline_efficiency, p_el
 
     def _supply_W(self, dt: float | None = None) -> float:  # noqa: N802

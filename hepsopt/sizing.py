@@ -34,8 +34,9 @@ from .errors import HepsoptError, InfeasibleError, InputError, SolverError
 from .ocp import linear_solver
 from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario
 from .ocp.solution import Solution
-from .physics import thermal
+from .physics import propeller, thermal
 from .physics.model_vehicle import effective_vehicle
+from .physics.powertrain import PROPELLER_MOTOR_FIELDS, propeller_motor
 from .simulate import simulate
 from .sizing_spec import LOW_GEAR, Requirement, SizingSpec
 from .vehicle import FIELDS, NAMES, Vehicle, load_vehicle
@@ -46,7 +47,7 @@ _KMH = 1.0 / 3.6
 TIE_BREAK = 1e-3
 #: a requirement binds when its relative margin is at most this
 BINDING_MARGIN = 1e-3
-_FORCE, _OMEGA = 1.0e3, 1.0e3
+_FORCE, _OMEGA, _TORQUE_ROW, _POWER_ROW = 1.0e3, 1.0e3, 10.0, 1.0e3
 _IPOPT = {"max_iter": 3000, "tol": 1e-9}
 
 
@@ -90,6 +91,12 @@ class SizingResult:
     motor_mass_kg: float = float("nan")
     #: the packaged vehicle's motor by the same mass model (kg)
     packaged_motor_mass_kg: float = float("nan")
+    #: the topology sized (``drivetrain`` model option) and its mass: the motors, their inverters and, with one
+    #: motor, the propeller's power take-off (kg; :meth:`Sizer.drivetrain_mass`)
+    drivetrain: str = ""
+    drivetrain_mass_kg: float = float("nan")
+    #: per machine: its mass (kg), peak torque (N*m), rated and peak power (kW)
+    motors: dict[str, dict[str, float]] = field(default_factory=dict)
     codesign: CoDesignResult | None = None
     #: the co-design rounds' linear solvers and retries (:func:`hepsopt.ocp.linear_solver.record`, one
     #: "pass" a round); each re-solve's own record is in ``resolves``
@@ -105,6 +112,13 @@ class Sizer:
         from .physics.options import model_options
 
         self.options = model_options(self.model)
+        if spec.drivetrain:
+            self.options = self.options.replace(drivetrain=spec.drivetrain)
+        self.two_motors = self.options.drivetrain == "two_motors"
+        if not self.two_motors:  # the propeller motor's fields mean nothing to one motor: not design variables
+            spec = dataclasses.replace(spec, design=tuple(b for b in spec.design
+                                                          if b.name not in PROPELLER_MOTOR_FIELDS))
+            self.spec = spec
         self.base = load_vehicle(spec.vehicle_path, spec.vehicle_overrides or None)
         self.names = spec.design_names
         lower = np.array([b.lower for b in spec.design])
@@ -125,22 +139,42 @@ class Sizer:
             return self.value(z, "wheel_gear_ratio", base)
         return getattr(base or self.base, name)
 
-    def motor_mass(self, z: Any, at_base: bool = False) -> Any:
-        """Motor mass (kg) at design ``z`` (or the packaged vehicle's motor with ``at_base``):
-        base + T_max / specific torque + P_rated / specific power (+ the shift with two speeds)."""
+    def machine_mass(self, torque_nm: Any, rated_kw: Any) -> Any:
+        """One motor's mass (kg): base + T_max / specific torque + P_rated / specific power."""
         mm = self.spec.mass_model
+        return mm["motor_base_kg"] + torque_nm / mm["specific_torque_nm_per_kg"] + rated_kw / mm[
+            "specific_power_kw_per_kg"]
+
+    def motor_masses(self, z: Any) -> dict[str, Any]:
+        """The mass (kg) of each motor at design ``z``: the (wheel) motor, with the shift with two speeds, and with
+        ``drivetrain = two_motors`` the propeller motor."""
+        shift = self.spec.mass_model["shift_mass_kg"] if self.spec.two_speed else 0.0
+        out = {"motor": self.machine_mass(self.value(z, "max_torque_nm"), self.value(z, "rated_power_kw")) + shift}
+        if self.two_motors:
+            out["propeller_motor"] = self.machine_mass(self.value(z, "propeller_motor_max_torque_nm"),
+                                                       self.value(z, "propeller_motor_rated_power_kw"))
+        return out
+
+    def motor_mass(self, z: Any, at_base: bool = False) -> Any:
+        """Motor mass (kg) at design ``z``, the motors' with two (:meth:`motor_masses`); with ``at_base`` the
+        packaged vehicle's one motor."""
         if at_base:
-            torque, rated = self.base.max_torque_nm, self.base.rated_power_kw
-            shift = 0.0
-        else:
-            torque, rated = self.value(z, "max_torque_nm"), self.value(z, "rated_power_kw")
-            shift = mm["shift_mass_kg"] if self.spec.two_speed else 0.0
-        return mm["motor_base_kg"] + torque / mm["specific_torque_nm_per_kg"] + rated / mm[
-            "specific_power_kw_per_kg"] + shift
+            return self.machine_mass(self.base.max_torque_nm, self.base.rated_power_kw)
+        return sum(self.motor_masses(z).values())
+
+    def drivetrain_mass(self, z: Any, at_base: bool = False) -> Any:
+        """The drivetrain's mass (kg): the motors, an inverter each (``inverter_mass_kg``) and, with one motor
+        (the packaged vehicle's), the propeller's power take-off (``pto_mass_kg``: its clutch, stage and angle
+        drive); a propeller motor drives its propeller through its own reduction, taken in its base mass."""
+        mm = self.spec.mass_model
+        two = self.two_motors and not at_base
+        return (self.motor_mass(z, at_base) + mm["inverter_mass_kg"] * (2 if two else 1)
+                + (0.0 if two else mm["pto_mass_kg"]))
 
     def mass_delta(self, z: Any) -> Any:
-        """Change of the gross (and curb) mass at design ``z`` against the packaged motor (kg)."""
-        return self.motor_mass(z) - self.base_motor_mass_kg
+        """Change of the gross (and curb) mass at design ``z`` against the packaged drivetrain (kg): with one motor
+        its motor's change; with two, the second motor and inverter less the power take-off too."""
+        return self.drivetrain_mass(z) - self.drivetrain_mass(z, at_base=True)
 
     def scenario_base(self, req: Requirement) -> Vehicle:
         """The vehicle of a requirement before the design: the base, its problem's and its own overrides."""
@@ -191,7 +225,8 @@ class Sizer:
     def _powered(self, veh: Vehicle, req: Requirement) -> Vehicle:
         """The vehicle with the power the requirement runs on (``power = rated``: the continuous rating)."""
         if req.values.get("power", "rated") == "rated":
-            return dataclasses.replace(veh, peak_power_kw=veh.rated_power_kw)
+            return dataclasses.replace(veh, peak_power_kw=veh.rated_power_kw,
+                                       propeller_motor_peak_power_kw=veh.propeller_motor_rated_power_kw)
         return veh
 
     def steady_rows(self, z: Any, req: Requirement) -> list[tuple[str, Any, float]]:
@@ -203,8 +238,11 @@ class Sizer:
         v = float(v_req) * _KMH
         rows: list[tuple[str, Any, float]] = []
         if req.kind == "top_speed_water":
-            thrust = phases.water_envelope(v, powered, opts, eps)["thrust"]
+            machine = propeller_motor(powered) if self.two_motors else powered  # the motor that turns the propeller
             resistance = phases.water_forces(v, 0.0, veh, opts)["R_T"]
+            if opts.propeller_thrust == "open_water":
+                return self.water_rows(v, resistance / phases.water_immersion(veh, opts), machine)
+            thrust = phases.water_envelope(v, machine, opts, eps)["thrust"]
             return [("thrust - resistance", (thrust - resistance) / 100.0, 100.0)]
         if req.kind == "acceleration":
             return [("time", self.acceleration_time(veh, v), 1.0)]
@@ -215,6 +253,21 @@ class Sizer:
         omega = v * veh.wheel_gear_ratio / veh.wheel_radius_m
         rows.append(("max motor speed - motor speed", (veh.max_speed_rad_s - omega) / _OMEGA, _OMEGA))
         return rows
+
+    @staticmethod
+    def water_rows(v: float, thrust_N: Any, machine: Any) -> list[tuple[str, Any, float]]:  # noqa: N803
+        """The rows of a steady speed ``v`` (m/s) in water on the open-water propeller: the propeller speed whose
+        net thrust is ``thrust_N`` (the resistance over the immersed share) within the motor's top speed, its
+        torque within the motor's and its power within the motor's (``machine``: the vehicle whose motor turns the
+        propeller). Each row smooth (the envelope's min() of the three, binding at once at a mass-optimal motor,
+        stalled IPOPT at that corner: the water speed of a propeller motor)."""
+        eta, g_w = machine.driveline_efficiency, machine.propeller_gear_ratio
+        n = propeller.speed_from_thrust(thrust_N, v, machine)
+        omega = 2.0 * math.pi * g_w * n
+        torque = propeller.torque_from_speed(n, v, machine) / (eta * g_w)
+        return [("max motor speed - motor speed", (machine.max_speed_rad_s - omega) / _OMEGA, _OMEGA),
+                ("max motor torque - motor torque", (machine.max_torque_nm - torque) / _TORQUE_ROW, _TORQUE_ROW),
+                ("motor power - shaft power", (machine.peak_power_W - torque * omega) / _POWER_ROW, _POWER_ROW)]
 
     def acceleration_time(self, veh: Any, v_end: float, nodes: int = 24) -> Any:
         """Time (s) from rest to ``v_end`` (m/s) on a level road at full envelope (peak power): the
@@ -294,10 +347,26 @@ class Sizer:
                 lo.append(0.0)
                 hi.append(np.inf)
                 owners.append("motor: peak lasts peak_duration_s (winding temperature)")
+        if self.two_motors:  # the propeller motor's own rows
+            e, lo_p, hi_p, own = self.propeller_motor_rows(z)
+            exprs, lo, hi, owners = exprs + e, lo + lo_p, hi + hi_p, owners + own
         for i, owner in enumerate(owners):
             if owner in relaxed:
                 lo[i], hi[i] = -np.inf, np.inf
         return exprs, lo, hi, owners
+
+    def propeller_motor_rows(self, z: Any) -> tuple[list[Any], list[float], list[float], list[str]]:
+        """The propeller motor's rows (``two_motors``): peak >= rated, the overload ratio and, with the winding
+        model, the peak lasting ``peak_duration_s``."""
+        peak, rated = self.value(z, "propeller_motor_peak_power_kw"), self.value(z, "propeller_motor_rated_power_kw")
+        mm = self.spec.mass_model
+        exprs = [(peak - rated) / 10.0, (mm["overload_ratio_max"] * rated - peak) / 10.0]
+        owners = ["propeller motor: peak >= rated", "propeller motor: peak <= overload ratio x rated"]
+        if self.options.motor_thermal == "winding":
+            machine = propeller_motor(Vehicle.from_vector(self.vehicle_vector(z, None)))
+            exprs.append(thermal.peak_margin(mm["peak_duration_s"], machine))
+            owners.append("propeller motor: peak lasts peak_duration_s (winding temperature)")
+        return exprs, [0.0] * len(exprs), [np.inf] * len(exprs), owners
 
     def _solver(self, req: Requirement) -> EgressSolver:
         if req.name not in self._solvers:
@@ -370,7 +439,8 @@ class Sizer:
                 values = np.asarray(ca.Function("rows", [zs], [exprs])(best / scale)).ravel()
                 k = int(np.argmin(values))
                 label, _, row_scale = rows[k]
-                row_unit = "N" if ("force" in label or "thrust" in label) else "rad/s"
+                row_unit = ("N" if ("force" in label or "thrust" in label) else "N*m" if "torque" in label
+                            else "W" if "power" in label else "rad/s")
                 at = ", ".join(f"{n} = {v:.4g}" for n, v in zip(self.names, best, strict=True))
                 return (f"infeasible: requirement '{req.name}' needs {limit:g} {unit}, but no design within the "
                         f"bounds meets it: at best {label} = {values[k] * row_scale:.4g} {row_unit} there (at {at}); "
@@ -526,7 +596,8 @@ class Sizer:
                            vehicle=self.vehicle(z), resolves=dict(zip([r.name for r in transient], results,
                                                                       strict=True)),
                            motor_mass_kg=float(self.motor_mass(z)), packaged_motor_mass_kg=self.base_motor_mass_kg,
-                           codesign=res)
+                           codesign=res, drivetrain=self.options.drivetrain,
+                           drivetrain_mass_kg=float(self.drivetrain_mass(z)), motors=self.machines(z))
         if grid:
             t3 = time.perf_counter()
             out.grid = self.grid_check(z, res.objective, transient, [r.solution for r in results])
@@ -540,10 +611,18 @@ class Sizer:
         timing["total_s"] = time.perf_counter() - t0
         return out
 
+    def machines(self, z: np.ndarray) -> dict[str, dict[str, float]]:
+        """Each motor at design ``z``: mass (kg), peak torque (N*m), rated and peak power (kW), top speed (rpm)."""
+        veh = self.vehicle(z)
+        views = {"motor": veh, **({"propeller_motor": propeller_motor(veh)} if self.two_motors else {})}
+        return {name: {"mass_kg": float(mass), "max_torque_nm": float(views[name].max_torque_nm),
+                       "rated_power_kw": float(views[name].rated_power_kw),
+                       "peak_power_kw": float(views[name].peak_power_kw),
+                       "max_speed_rpm": float(views[name].max_speed_rpm)}
+                for name, mass in self.motor_masses(np.asarray(z, float)).items()}
+
     def operating_points(self, z: np.ndarray) -> dict[str, tuple[float, float]]:
         """(motor speed rad/s, motor torque N*m) of every steady requirement held exactly at its limit."""
-        from .physics import propeller
-
         pts: dict[str, tuple[float, float]] = {}
         for req in self.spec.requirements:
             veh = self.vehicle(z, req)
@@ -554,7 +633,8 @@ class Sizer:
                 f = phases.land_forces(v, 0.0, veh, grade, self.options)
                 force = float(f["F_f"] + f["F_w"] + f["F_i"])
                 pts[req.name] = (v * g / r, force * r / (eta * g))
-            elif req.kind == "top_speed_water" and self.options.propeller_thrust == "open_water":
+            elif (req.kind == "top_speed_water" and self.options.propeller_thrust == "open_water"
+                  and not self.two_motors):  # the propeller motor's point is not on this motor's map
                 v = float(req.values["min_speed_kmh"]) * _KMH
                 resistance = float(phases.water_forces(v, 0.0, veh, self.options)["R_T"])
                 share = float(phases.water_immersion(veh, self.options))
@@ -667,6 +747,11 @@ class Sizer:
                 lasts = thermal.peak_duration(veh)
                 if lasts < self.spec.mass_model["peak_duration_s"] * (1 - 1e-9):
                     return False, f"motor peak lasts {lasts:.3g} s"
+        if self.two_motors:
+            values, lows, _, owners = self.propeller_motor_rows(ca.DM(np.asarray(z, float)))
+            for value, low, owner in zip(values, lows, owners, strict=True):
+                if float(value) < low - 1e-9:
+                    return False, owner
         for k, req in enumerate(transient):
             try:
                 self._solver(req).check_geometry(self.vehicle(z, req), req.problem)

@@ -33,6 +33,7 @@ def sizing_dict(res: SizingResult, spec: SizingSpec, model: str) -> dict[str, An
     return {
         "status": res.status, "objective": _num(res.objective), "objective_kind": res.objective_name,
         "objective_unit": _UNITS[res.objective_name], "motor_mass_kg": _num(res.motor_mass_kg),
+        "drivetrain": res.drivetrain, "drivetrain_mass_kg": _num(res.drivetrain_mass_kg), "motors": res.motors,
         "design": {n: {"value": v, "unit": _unit(n), "lower": b.lower, "upper": b.upper,
                        "at_bound": "lower" if abs(v - b.lower) <= 1e-6 * max(abs(b.lower), 1.0) else
                        "upper" if abs(v - b.upper) <= 1e-6 * max(abs(b.upper), 1.0) else ""}
@@ -70,6 +71,10 @@ def format_summary(res: SizingResult, spec: SizingSpec) -> str:
     lines = [f"sizing {spec.name}: {res.status}, {res.objective_name} = {res.objective:.6g} "
              f"{_UNITS[res.objective_name]} (motor {res.motor_mass_kg:.3f} kg; the packaged motor "
              f"{res.packaged_motor_mass_kg:.3f} kg)"]
+    if len(res.motors) > 1:
+        lines.append(f"drivetrain {res.drivetrain}: {res.drivetrain_mass_kg:.3f} kg (" + ", ".join(
+            f"{name.replace('_', ' ')} {m['mass_kg']:.3f} kg" for name, m in res.motors.items())
+            + f", {len(res.motors)} inverters)")
     lines.append("design:")
     for b in spec.design:
         v = res.design[b.name]

@@ -31,7 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
-from .physics.options import model_options
+from .physics.options import CHOICES, model_options
+from .physics.powertrain import PROPELLER_MOTOR_FIELDS
 from .problems import PROBLEM_FIELDS, Problem, load_problem, read_problem_file
 from .vehicle import FIELDS, check_value
 
@@ -64,6 +65,13 @@ MASS_MODEL: dict[str, MassField] = {
         2.0, "kW/kg", 0.2, 50.0, "assumed: inverter and cooling sized by the continuous rating, about 2 kW/kg"),
     "shift_mass_kg": MassField(5.0, "kg", 0.0, 100.0,
                                "assumed: a second gear pair, a dog clutch and its actuator"),
+    "inverter_mass_kg": MassField(4.0, "kg", 0.0, 50.0,
+                                  "assumed: a 10 kW-class traction inverter with its cold plate and housing, 3-5 kg; "
+                                  "one a motor, so two_motors carries a second"),
+    "pto_mass_kg": MassField(8.0, "kg", 0.0, 100.0,
+                             "assumed: one motor's propeller power take-off, a wet or dog clutch with its actuator "
+                             "(2-3 kg), the take-off stage and the angle drive to the stern shaft (4-6 kg); "
+                             "two_motors has none"),
     "overload_ratio_max": MassField(2.0, "-", 1.0, 5.0,
                                     "assumed: short-time (IEC 60034-1 S2) overload of PMSM traction motors, 1.5-3x"),
     "peak_duration_s": MassField(30.0, "s", 1.0, 3600.0,
@@ -138,6 +146,10 @@ class SizingSpec:
     weighted_requirement: str = ""
     pareto_requirement: str = ""
     vehicle_overrides: dict[str, float] = field(default_factory=dict)
+    #: the topology sized (the ``drivetrain`` model option; "": the model's)
+    drivetrain: str = ""
+    #: topologies to size one after the other and compare (``hepsopt size`` then reports the lighter)
+    compare_drivetrains: tuple[str, ...] = ()
 
     @property
     def design_names(self) -> tuple[str, ...]:
@@ -236,7 +248,8 @@ def load_sizing(name_or_path: str) -> SizingSpec:
     """Load and validate a sizing problem by name (``problems/NAME.toml``) or path; one-line errors."""
     path, data, where = read_problem_file(name_or_path, "sizing", {
         "kind", "name", "description", "vehicle", "model", "objective", "two_speed", "design", "mass_model", "check",
-        "requirements", "time_weight_kg_per_s", "weighted_requirement", "pareto_requirement", "vehicle_overrides"})
+        "requirements", "time_weight_kg_per_s", "weighted_requirement", "pareto_requirement", "vehicle_overrides",
+        "drivetrain", "compare_drivetrains"})
     model = str(data.get("model", "consistent"))
     model_options(model)
     objective = data.get("objective", "motor_mass")
@@ -323,12 +336,28 @@ def load_sizing(name_or_path: str) -> SizingSpec:
     if not isinstance(over, dict):
         raise InputError(f"{where}: [vehicle_overrides] must be a table")
     vehicle = data.get("vehicle", "paper")
+    topologies = CHOICES["drivetrain"][0]
+    drivetrain = data.get("drivetrain", "")
+    if drivetrain != "" and drivetrain not in topologies:
+        raise InputError(f"{where}: drivetrain = {drivetrain!r}: allowed {', '.join(topologies)}")
+    compare = data.get("compare_drivetrains", [])
+    if not isinstance(compare, list) or any(c not in topologies for c in compare) or len(set(compare)) != len(
+            compare) or len(compare) == 1:
+        raise InputError(f"{where}: compare_drivetrains = {compare!r}: allowed a list of two or more different of "
+                         f"{', '.join(topologies)}")
+    prop_grid = [g for g in grid if g in PROPELLER_MOTOR_FIELDS]
+    if prop_grid and (drivetrain != "two_motors" or compare):
+        raise InputError(f"{where}: [check] grid = {list(grid)!r}: {prop_grid[0]} is a design variable of "
+                         "drivetrain = two_motors only; allowed on the grid with drivetrain = \"two_motors\"")
+    if compare and drivetrain:
+        raise InputError(f"{where}: drivetrain and compare_drivetrains exclude each other (compare sizes each)")
     return SizingSpec(
         name=str(data.get("name", path.stem)), description=str(data.get("description", "")), source=where,
         vehicle_path=None if vehicle == "paper" else str((path.parent / str(vehicle)).resolve()), model=model,
         objective=objective, two_speed=two_speed, design=tuple(bounds), mass_model=mass, requirements=tuple(reqs),
         grid=grid, grid_points=int(points), time_weight_kg_per_s=float(weight), weighted_requirement=weighted,
-        pareto_requirement=pareto, vehicle_overrides={k: check_value(k, v, where) for k, v in over.items()})
+        pareto_requirement=pareto, vehicle_overrides={k: check_value(k, v, where) for k, v in over.items()},
+        drivetrain=str(drivetrain), compare_drivetrains=tuple(compare))
 
 
 def _requirement(r: Any, i: int, where: str, path: Path, two_speed: bool) -> Requirement:

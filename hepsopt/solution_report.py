@@ -52,6 +52,8 @@ def summary_rows(res: SolveResult, phase_names: tuple[str, ...]) -> dict[str, An
         "phase_durations_s": {n: ph.duration for n, ph in zip(phase_names, res.solution.phases, strict=True)},
         **peak_metrics(res.outputs), "envelope_time_s": res.envelope_time_s,
         "winding_temperature_max": max(float(np.max(o["theta"])) for o in res.outputs),
+        **({"prop_motor_winding_temperature_max": max(float(np.max(o["theta_p"])) for o in res.outputs)}
+           if "theta_p" in res.outputs[0] else {}),
         "battery": res.battery,
     }
 
@@ -72,6 +74,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "final_time_s": res.final_time_s, "energy_J": res.energy_J, "final_speed_m_s": s["final_speed_m_s"],
         "peak_shaft_power_W": s["peak_shaft_power_W"], "peak_traction_use": s["peak_traction_use"],
         "winding_temperature_max": s["winding_temperature_max"], "battery": res.battery,
+        **{k: s[k] for k in ("prop_motor_winding_temperature_max",) if k in s},
         "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": _num(res.envelope_time_s),
         "phases": phases,
         "verification": {k: _num(v) for k, v in res.verification.items()},
@@ -167,7 +170,10 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         *([pack_line(res.battery)] if res.battery else []),
         f"peak power       {s['peak_shaft_power_W'] / 1000:.3f} kW (shaft)",
         f"winding temp.    {s['winding_temperature_max']:.3f} of the allowed rise at most"
-        + (" (the thermal limit binds: the peak is derated)" if s["winding_temperature_max"] > 1 - 1e-6 else ""),
+        + (" (the thermal limit binds: the peak is derated)" if s["winding_temperature_max"] > 1 - 1e-6 else "")
+        + (f"; the propeller motor's {s['prop_motor_winding_temperature_max']:.3f}"
+           + (" (its limit binds: derated)" if s["prop_motor_winding_temperature_max"] > 1 - 1e-6 else "")
+           if "prop_motor_winding_temperature_max" in s else ""),
         f"peak traction    {100 * trac:.1f} % of mu*N_rear" if trac is not None else "peak traction    n/a",
         f"verification     max rel. error {v.get('max_rel_error', float('nan')):.2e} "
         f"(states {v.get('state_rel_error', float('nan')):.1e}, "

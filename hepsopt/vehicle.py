@@ -103,6 +103,17 @@ SCHEMA: tuple[FieldSpec, ...] = tuple(
          "assumed: the housing of that warm motor in its steady state under copper loss (0.5 x 0.225, the "
          "housing's share of the rise at the rating)",
          "housing temperature rise at the start of a run, as a share of the winding's allowed rise"),
+        # --- propeller motor (drivetrain = two_motors only: the propeller's own machine on the DC bus) -------
+        ("propeller_motor_rated_power_kw", "propeller_motor", "kW", 0.5, 500.0,
+         "assumed: the packaged motor's continuous rating (the water top speed of 8.7 km/h needs it)",
+         "continuous power of the propeller motor (drivetrain = two_motors)"),
+        ("propeller_motor_peak_power_kw", "propeller_motor", "kW", 0.5, 1000.0,
+         "assumed: the packaged motor's peak", "short-time peak power of the propeller motor (two_motors)"),
+        ("propeller_motor_max_torque_nm", "propeller_motor", "N*m", 1.0, 5000.0,
+         "assumed: its peak from 3,760 rpm, the propeller's speed at full power at the paper's gearing",
+         "maximum torque of the propeller motor (two_motors; constant-torque region)"),
+        ("propeller_motor_max_speed_rpm", "propeller_motor", "rpm", 500.0, 30000.0,
+         "assumed: typical PMSM of this rating", "maximum speed of the propeller motor (two_motors)"),
         # --- battery (series hybrid; not used by the egress, which counts the shaft energy) -------
         ("battery_capacity_kwh", "battery", "kWh", 0.5, 200.0,
          "assumed: a small series hybrid's pack, 26 NMC cells of 100 Ah in series (about 10 kWh)",
@@ -329,9 +340,11 @@ def _cross_check(values: dict[str, float], where: str) -> None:
         if values[low] > values[high]:
             raise InputError(f"{prefix}{low} = {values[low]:g} exceeds {high} = {values[high]:g}: allowed "
                              f"{low} <= {high}")
-    if values["peak_power_kw"] < values["rated_power_kw"]:
-        raise InputError(f"{prefix}peak_power_kw = {values['peak_power_kw']:g} is below rated_power_kw = "
-                         f"{values['rated_power_kw']:g}: allowed peak_power_kw >= rated_power_kw")
+    for pre in ("", "propeller_motor_"):
+        peak, rated = f"{pre}peak_power_kw", f"{pre}rated_power_kw"
+        if values[peak] < values[rated]:
+            raise InputError(f"{prefix}{peak} = {values[peak]:g} is below {rated} = {values[rated]:g}: allowed "
+                             f"{peak} >= {rated}")
 
 
 def vehicle_from_dict(data: dict[str, Any], where: str = "vehicle", base: Vehicle | None = None) -> Vehicle:

@@ -76,7 +76,7 @@ def test_the_pitch_up_grade_force_is_the_derivative_of_the_cg_height():
     s_p = float(at.pitch_up_m)
 
     def out(s):
-        out = rhs([s, 1.0, 0.0, 0.0, 0.5, 0.11], [0, 0, 0, 0, 0], p)[1]
+        out = rhs([s, 1.0, 0.0, 0.0, 0.5, 0.11], [0] * 7, p)[1]
         return dict(zip(names, np.asarray(out).ravel(), strict=True))
 
     work = quad(lambda s: out(s)["F_i_weight"], -s_p, 0.0, limit=200, epsabs=1e-9, epsrel=1e-12)[0]
@@ -150,4 +150,5 @@ def test_the_paper_drivetrain_is_not_one_machine_and_says_so():
     bad = subprocess.run([sys.executable, "-m", "hepsopt", "solve", "paper_transition", "--set", "drivetrain=two"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2
-    assert bad.stderr.strip().splitlines() == ["hepsopt: error: --set drivetrain = 'two': allowed paper, single_motor"]
+    assert bad.stderr.strip().splitlines() == [
+        "hepsopt: error: --set drivetrain = 'two': allowed paper, single_motor, two_motors"]

@@ -80,11 +80,13 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
               "density and viscosity of the water: the paper's (1025 kg/m3 of sea water with fresh water's "
               "1.139e-6 m2/s, the vehicle fields) or ITTC 2011 at 15 C, fresh (999.1 kg/m3, 1.1386e-6 m2/s) or "
               "sea (1026.0 kg/m3, 1.1892e-6 m2/s)"),
-    "drivetrain": (("paper", "single_motor"),
+    "drivetrain": (("paper", "single_motor", "two_motors"),
                    "the paper's two torques summed at two speeds (wheels and propeller each at its own motor-side "
-                   "speed: not one machine) or one motor, one shaft speed: the wheels through a friction clutch "
+                   "speed: not one machine); one motor, one shaft speed: the wheels through a friction clutch "
                    "(open afloat, slipping or locked aground), the propeller locked where the motor drives it and "
-                   "freewheeling where it would brake (docs/drivetrain.md)"),
+                   "freewheeling where it would brake; or two motors on the DC bus, the wheel motor geared to the "
+                   "wheels and the propeller motor (propeller_motor_* fields) to the propeller, each with its own "
+                   "envelope, loss map and winding, their electrical powers within the bus's (docs/drivetrain.md)"),
     "egress_battery": (("bus", "rint"),
                        "what an egress OCP counts as its energy: the motor's electrical energy at the DC bus (E_batt; "
                        "no battery state) or, besides it, the pack's state of charge as a state (R-int pack, the "

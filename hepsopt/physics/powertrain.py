@@ -5,6 +5,7 @@ Floats or CasADi symbols; SI units (N*m, rad/s, W, N, m/s).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 from .smooth import smax, smin
@@ -17,6 +18,23 @@ DRIVETRAIN_RANGES: tuple[Range, ...] = (
     Range("one_machine", "omega_prop/omega_motor", 0.0, 1.0, "one rotor, one speed: the propeller driven through "
           "a clutch turns at most at the motor's speed (drivetrain = paper sums torques at two speeds)"),
 )
+
+
+#: the propeller motor's fields (``drivetrain = two_motors``) and the motor fields they stand for in its view
+PROPELLER_MOTOR_FIELDS = {"propeller_motor_max_torque_nm": "max_torque_nm",
+                          "propeller_motor_peak_power_kw": "peak_power_kw",
+                          "propeller_motor_rated_power_kw": "rated_power_kw",
+                          "propeller_motor_max_speed_rpm": "max_speed_rpm"}
+
+
+def propeller_motor(vehicle: Any) -> Any:
+    """The propeller motor of ``drivetrain = two_motors`` as a vehicle: ``vehicle`` with its motor's torque, powers
+    and top speed replaced by the ``propeller_motor_*`` fields, so that every function of a motor (the envelope, the
+    loss map of :mod:`hepsopt.physics.motor`, the thermal network of :mod:`hepsopt.physics.thermal`) is the
+    propeller motor's when given this view. The loss shares, the corner efficiency, the thermal time constants and
+    the initial temperatures are the vehicle's: the same technology, scaled by its own rating."""
+    return dataclasses.replace(vehicle, **{motor: getattr(vehicle, prop)
+                                           for prop, motor in PROPELLER_MOTOR_FIELDS.items()})
 
 
 def driveline_efficiency(vehicle: Any, losses: str) -> Any:

@@ -87,6 +87,15 @@ def open_water_thrust(n: Any, speed: Any, vehicle: Any) -> Any:
     return (1.0 - vehicle.thrust_deduction) * gross
 
 
+def speed_from_thrust(thrust_N: Any, speed: Any, vehicle: Any) -> Any:  # noqa: N803
+    """Propeller speed n (rev/s) whose net thrust is ``thrust_N`` (N, >= 0) at vehicle ``speed`` (m/s): the larger
+    root of :func:`open_water_thrust`'s quadratic, in closed form (the inverse of it where it rises with n)."""
+    D = vehicle.propeller_diameter_m
+    b = advance_speed(speed, vehicle.wake_fraction) / (D * vehicle.kt_zero_j)
+    c = thrust_N / ((1.0 - vehicle.thrust_deduction) * vehicle.water_density_kg_m3 * D**4 * vehicle.kt0)
+    return 0.5 * (b + ca.sqrt(b**2 + 4.0 * c))
+
+
 def open_water_envelope(speed: Any, vehicle: Any, power_W: Any, eps: float = 0.0) -> dict[str, Any]:  # noqa: N803
     """Full-envelope propeller operation: the fastest propeller speed the motor allows.
 
