@@ -31,6 +31,15 @@ def _arrow(ax, a, b, text="", dy=0.03):
         ax.text(0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]) + dy, text, ha="center", va="bottom", fontsize=7.5)
 
 
+def _finish(fig, ax, top: str, bottom: str, title: str, path: Path) -> None:
+    """A diagram's two italic lines (above and below), its title, saved and closed."""
+    ax.text(0.80, 0.96, top, ha="center", fontsize=8.5, style="italic")
+    ax.text(0.80, 0.03, bottom, ha="center", fontsize=8.5, style="italic")
+    fig.suptitle(title, fontsize=10)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+
+
 def power_flow(path: Path) -> None:
     """The block diagram: bus -> inverter and motor (one speed) -> two clutches -> wheels and propeller."""
     fig, ax = plt.subplots(figsize=(10, 3.6))
@@ -53,13 +62,9 @@ def power_flow(path: Path) -> None:
     _arrow(ax, (0.97, 0.22), (1.04, 0.22))
     _arrow(ax, (1.30, 0.78), (1.35, 0.78))
     _arrow(ax, (1.30, 0.22), (1.35, 0.22))
-    ax.text(0.80, 0.96, "omega_m = omega_wheel + omega_slip aground;  omega_m = omega_prop afloat",
-            ha="center", fontsize=8.5, style="italic")
-    ax.text(0.80, 0.03, "one envelope at omega_m: T_m <= min(T_max, P_max / omega_m)", ha="center", fontsize=8.5,
-            style="italic")
-    fig.suptitle("drivetrain = single_motor: one motor, one shaft speed, two clutches", fontsize=10)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    _finish(fig, ax, "omega_m = omega_wheel + omega_slip aground;  omega_m = omega_prop afloat",
+            "one envelope at omega_m: T_m <= min(T_max, P_max / omega_m)",
+            "drivetrain = single_motor: one motor, one shaft speed, two clutches", path)
 
 
 def power_flow_two(path: Path) -> None:
@@ -82,13 +87,9 @@ def power_flow_two(path: Path) -> None:
     _arrow(ax, (0.68, 0.22), (0.87, 0.22), "T_prop_motor")
     _arrow(ax, (1.13, 0.78), (1.27, 0.78))
     _arrow(ax, (1.13, 0.22), (1.27, 0.22))
-    ax.text(0.80, 0.96, "two rotors, two speeds: P_shaft = T_motor omega_motor + T_prop_motor omega_prop_motor",
-            ha="center", fontsize=8.5, style="italic")
-    ax.text(0.80, 0.03, "each its own envelope, loss map, winding and mass; no clutch", ha="center", fontsize=8.5,
-            style="italic")
-    fig.suptitle("drivetrain = two_motors: a wheel motor and a propeller motor on one DC bus", fontsize=10)
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
+    _finish(fig, ax, "two rotors, two speeds: P_shaft = T_motor omega_motor + T_prop_motor omega_prop_motor",
+            "each its own envelope, loss map, winding and mass; no clutch",
+            "drivetrain = two_motors: a wheel motor and a propeller motor on one DC bus", path)
 
 
 def two_machines(path: Path) -> None:
