@@ -744,7 +744,7 @@ class Sizer:
                 return False, "motor peak/rated ratio"
             if self.options.motor_thermal == "winding":
                 veh = self.vehicle(z)
-                lasts = thermal.peak_duration(veh)
+                lasts = thermal.peak_duration(veh, level=thermal.FULL_PEAK)
                 if lasts < self.spec.mass_model["peak_duration_s"] * (1 - 1e-9):
                     return False, f"motor peak lasts {lasts:.3g} s"
         if self.two_motors:
@@ -886,9 +886,18 @@ class Sizer:
                 prev = r
                 prev_solutions = [dataclasses.replace(s, solution=sol) for s, sol in zip(results, r.solutions,
                                                                                          strict=True)]
-        # the fast end is the fastest design itself (an epsilon at its time sits on the edge of feasibility)
-        front.append({"time_s": t_fast, "motor_mass_kg": float(self.motor_mass(fast.design)), "status": fast.status,
-                      "design": dict(zip(self.names, map(float, fast.design), strict=True)), "epsilon_s": t_fast})
+        # the fast end: the least mass within 0.1 % of the way above the fastest time, from the fastest design (its
+        # own mass is only a tie-break of the time there: 47 kg where 35 kg was as fast); the fastest design itself
+        # where that fails (an epsilon at its very time sits on the edge of feasibility)
+        eps_t = t_fast + 1e-3 * (t_slow - t_fast)
+        fast_solutions = [dataclasses.replace(s, solution=sol) for s, sol in zip(results, fast.solutions, strict=True)]
+        end = self.solve_design(nlp, transient, fast.design, fast_solutions, upper_override={row: eps_t}) if (
+            fast.success) else fast
+        if not end.success:
+            end, eps_t = fast, t_fast
+        front.append({"time_s": float(end.metrics[k]), "motor_mass_kg": float(self.motor_mass(end.design)),
+                      "status": end.status, "design": dict(zip(self.names, map(float, end.design), strict=True)),
+                      "epsilon_s": eps_t})
         return front
 
 

@@ -75,8 +75,9 @@ MASS_MODEL: dict[str, MassField] = {
     "overload_ratio_max": MassField(2.0, "-", 1.0, 5.0,
                                     "assumed: short-time (IEC 60034-1 S2) overload of PMSM traction motors, 1.5-3x"),
     "peak_duration_s": MassField(30.0, "s", 1.0, 3600.0,
-                                 "assumed: the 30 s peak rating common on traction-motor data sheets: the peak "
-                                 "must last it from the initial winding temperature (motor_thermal = winding), "
+                                 "assumed: the 30 s peak rating common on traction-motor data sheets: the full "
+                                 "peak must last it from the initial winding temperature, to the derating band's "
+                                 "start (motor_thermal = winding), "
                                  "and the acceleration (and, without the winding model, every transient "
                                  "requirement) must end within it"),
 }

@@ -86,9 +86,10 @@ def test_a_locked_rotor_at_full_torque_heats_at_its_copper_loss():
 
 
 def test_the_peak_lasts_its_30_s_and_the_sizers_closed_form_agrees():
-    """The packaged peak at the corner lasts 30.1 s from the warm start (the 30 s of a data sheet's peak rating);
-    a simulated run at T_max and the corner speed reaches theta = 1 then; the sizer's row
-    (peak_margin, peak_ratio_for: the network's closed-form response) puts the same ratio."""
+    """The packaged peak at the corner reaches the limit after 30.1 s from the warm start (the derating band's
+    start, where the controller stops giving the full peak, after 28.3 s); a simulated run at T_max and the corner
+    speed reaches theta = 1 and theta = FULL_PEAK then; the sizer's row (peak_margin, peak_ratio_for: the
+    network's closed-form response, for the full peak) puts the same ratio at the full peak's duration."""
     veh = load_vehicle()
     lasts = thermal.peak_duration(veh)
     assert lasts == pytest.approx(30.1, abs=0.1)
@@ -96,10 +97,13 @@ def test_the_peak_lasts_its_30_s_and_the_sizers_closed_form_agrees():
     tr = simulate("water", veh, CONSISTENT, v0=0.0, t_end=40.0, stall_speed=-1.0, rtol=1e-11, atol=1e-13,
                   control=lambda t, x: np.array([0.0, 0.0, 0.0, veh.max_torque_nm, float(omega)]))
     assert np.interp(lasts, tr.t, tr.states["theta"]) == pytest.approx(1.0, abs=1e-6)
-    ratio = thermal.peak_ratio_for(lasts, veh)
+    full = thermal.peak_duration(veh, level=thermal.FULL_PEAK)
+    assert full == pytest.approx(28.35, abs=0.05)
+    assert np.interp(full, tr.t, tr.states["theta"]) == pytest.approx(thermal.FULL_PEAK, abs=1e-6)
+    ratio = thermal.peak_ratio_for(full, veh)
     assert ratio == pytest.approx(veh.peak_power_kw / veh.rated_power_kw, rel=1e-9)
-    assert float(thermal.peak_margin(lasts, veh)) == pytest.approx(0.0, abs=1e-12)
-    assert float(thermal.peak_margin(0.5 * lasts, veh)) > 0.0 > float(thermal.peak_margin(2 * lasts, veh))
+    assert float(thermal.peak_margin(full, veh)) == pytest.approx(0.0, abs=1e-12)
+    assert float(thermal.peak_margin(0.5 * full, veh)) > 0.0 > float(thermal.peak_margin(2 * full, veh))
 
 
 def test_a_cruise_at_the_continuous_rating_never_passes_the_limit():

@@ -22,7 +22,8 @@ Its constants follow from four vehicle fields and the loss map, so they scale wi
 
 Then the **continuous torque-speed curve** is where the steady winding temperature meets its limit
 (:func:`continuous_torque`), the **peak** lasts until the winding gets there (:func:`peak_duration`: 30.1 s
-at the packaged motor's peak from a warm start), and at the limit the controller derates the torque to what the
+at the packaged motor's peak from a warm start; the full peak 28.3 s, to :data:`FULL_PEAK`), and at the limit
+the controller derates the torque to what the
 winding can pass to its housing, ``k_c T^2 = (1 - theta_h) / R_wh`` (:func:`available_torque`). Floats or
 CasADi symbols; SI units.
 
@@ -46,6 +47,8 @@ from .smooth import smax, smin
 #: the share of the allowed rise over which the controller derates the torque to what the winding can hold (the
 #: torque available falls linearly from the peak at 1 - band to the holding torque at 1)
 DERATING_BAND = 0.02
+#: the winding temperature up to which the controller gives the full peak torque (the derating band's start)
+FULL_PEAK = 1.0 - DERATING_BAND
 
 
 def rated_point(vehicle: Any) -> tuple[Any, Any]:
@@ -173,34 +176,36 @@ def _peak_heat(vehicle: Any) -> tuple[Any, Any]:
 
 
 def peak_margin(duration_s: Any, vehicle: Any) -> Any:
-    """>= 0 when the peak (``T_max`` at the corner speed) lasts ``duration_s`` from the initial temperatures:
-    ``1 - theta(duration_s)`` of the exact network (:func:`winding_after`). Floats or CasADi symbols: a sizer's
-    design row of its motor's fields."""
-    return 1.0 - winding_after(duration_s, *_peak_heat(vehicle), vehicle)
+    """>= 0 when the full peak (``T_max`` at the corner speed) lasts ``duration_s`` from the initial temperatures,
+    before the controller starts to derate it: ``FULL_PEAK - theta(duration_s)`` of the exact network
+    (:func:`winding_after`). Floats or CasADi symbols: a sizer's design row of its motor's fields (a data sheet's
+    "30 s peak" is the full peak for 30 s: to the limit itself, a motor sized so derated a 20 deg hold after 28 s)."""
+    return FULL_PEAK - winding_after(duration_s, *_peak_heat(vehicle), vehicle)
 
 
-def peak_duration(vehicle: Any, torque_nm: float | None = None, omega_rad_s: float | None = None) -> float:
+def peak_duration(vehicle: Any, torque_nm: float | None = None, omega_rad_s: float | None = None,
+                  level: float = 1.0) -> float:
     """How long (s) the motor holds a torque at a speed (default: the peak at the corner, ``T_max`` at
-    ``P_peak / T_max``) from its initial temperatures before the winding reaches its limit (inf if never):
-    :func:`winding_after`, bisected."""
+    ``P_peak / T_max``) from its initial temperatures before the winding reaches ``level`` (default its limit;
+    :data:`FULL_PEAK`: where the controller starts to derate) (inf if never): :func:`winding_after`, bisected."""
     if torque_nm is None:
         copper, core = (float(h) for h in _peak_heat(vehicle))
     else:
         omega = float(rated_point(vehicle)[1]) if omega_rad_s is None else float(omega_rad_s)
         copper, core = (float(h) for h in heat_W(float(torque_nm), omega, vehicle))
-    if float(vehicle.initial_winding_temperature) >= 1.0:
+    if float(vehicle.initial_winding_temperature) >= level:
         return 0.0
 
     def theta(t: float) -> float:
         return float(winding_after(t, copper, core, vehicle))
-    if theta(1e9) <= 1.0:
+    if theta(1e9) <= level:
         return math.inf
     lo, hi = 0.0, 1.0
-    while theta(hi) < 1.0:
+    while theta(hi) < level:
         lo, hi = hi, 2.0 * hi
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if theta(mid) < 1.0 else (lo, mid)
+        lo, hi = (mid, hi) if theta(mid) < level else (lo, mid)
     return 0.5 * (lo + hi)
 
 
