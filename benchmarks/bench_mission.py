@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from hepsopt.ems import solve_optimal_ems
 from hepsopt.hybrid import EMS, Powertrain, load_cycle, load_mission, run_mission
+from hepsopt.hybrid.ems import solve_optimal_ems
 from hepsopt.physics.options import model_options
 from hepsopt.vehicle import load_vehicle
 

@@ -5,8 +5,8 @@ Run: ``python examples/mission_ems.py`` (about 30 s).
 """
 
 from hepsopt import load_vehicle, model_options
-from hepsopt.ems import optimal_mission
 from hepsopt.hybrid import load_mission, mission_summary, run_mission
+from hepsopt.hybrid.ems import optimal_mission
 
 mission, vehicle, options = load_mission("lake_tour"), load_vehicle(), model_options("consistent")
 print(f"{'EMS':<38} {'fuel (kg)':>9} {'final SOC':>9}")

@@ -175,9 +175,9 @@ def cmd_size_energy(args: argparse.Namespace) -> int:
     """``size`` on an energy-sizing file: the battery and generator for a required range, two ways."""
     from dataclasses import replace
 
-    from .energy_sizing import load_range_sizing, size_range
-    from .energy_sizing_report import format_energy_summary, plot_energy_sizing, write_energy_sizing
     from .errors import InfeasibleError
+    from .hybrid.energy_report import format_energy_summary, plot_energy_sizing, write_energy_sizing
+    from .hybrid.energy_sizing import load_range_sizing, size_range
 
     if args.two_speed or args.pareto is not None:
         raise InputError("--two-speed and --pareto size the motor: an energy sizing takes --no-swarm, --set, --model")
@@ -274,7 +274,7 @@ def cmd_size(args: argparse.Namespace) -> int:
 
 def cmd_mission(args: argparse.Namespace) -> int:
     from .hybrid import load_mission, mission_summary, run_mission
-    from .mission_report import plot_mission, write_mission
+    from .hybrid.report import plot_mission, write_mission
     from .physics.options import CHOICES, model_options
     from .vehicle import load_vehicle
 

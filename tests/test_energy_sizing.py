@@ -8,9 +8,9 @@ import sys
 
 import pytest
 
-from hepsopt.energy_sizing import load_range_sizing, range_demand, range_mission, size_range, thermostat_run
 from hepsopt.errors import InputError
 from hepsopt.hybrid import Powertrain, drive_mission, mission_summary
+from hepsopt.hybrid.energy_sizing import load_range_sizing, range_demand, range_mission, size_range, thermostat_run
 
 
 def test_the_swarms_thermostat_is_the_simulators():

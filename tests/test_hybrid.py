@@ -201,7 +201,7 @@ def test_optimal_ems_uses_no_more_fuel_than_a_rule_to_the_same_final_soc(rule):
     (1e-9) and its fuel (1e-7); the energy balance closes; the SOC stays in its window."""
     import dataclasses
 
-    from hepsopt.ems import optimal_mission
+    from hepsopt.hybrid.ems import optimal_mission
 
     mission = dataclasses.replace(load_mission("lake_tour"), repeats=1)
     veh = load_vehicle(overrides={"soc_initial": 0.32})
@@ -224,7 +224,7 @@ def test_optimal_ems_against_dynamic_programming_on_the_whole_lake_tour():
     comes within 1 % of it at 401 x 41 (measured 0.07 %; 0.05 % at 801 x 41), from 7 % at 201 x 41: it
     converges to the NLP from above. (With infeasible grid points at infinite cost it gave 115.8 kg on
     both grids: the infinity spread through the interpolation.)"""
-    from hepsopt.ems import dynamic_programming, mission_demand, solve_optimal_ems
+    from hepsopt.hybrid.ems import dynamic_programming, mission_demand, solve_optimal_ems
 
     veh = load_vehicle()
     dt, p_motor = mission_demand(load_mission("lake_tour"), veh, CONSISTENT)
@@ -240,8 +240,8 @@ def test_optimal_ems_against_dynamic_programming_on_the_whole_lake_tour():
 
 def test_optimal_ems_charge_sustaining_and_infeasible_final_soc():
     """Charge-sustaining by default (the final SOC is the initial); a final SOC out of the window is refused."""
-    from hepsopt.ems import solve_optimal_ems
     from hepsopt.errors import InputError
+    from hepsopt.hybrid.ems import solve_optimal_ems
 
     veh, dt, p_motor = _short_demand(0.5)
     sol = solve_optimal_ems(dt, p_motor, veh)
@@ -414,9 +414,9 @@ def test_the_optimal_ems_on_the_range_sizings_own_design():
     """The battery and generator `size size_range` finds (5.469 kWh, 1.933 kW: a 10.9 kW pack) on the lake
     tour: charge-sustaining is beyond its generator (exit 3, the final SOC named with the SOC it can reach);
     to the SOC it can reach, the optimal EMS solves within the window. (It crashed with a traceback.)"""
-    from hepsopt.ems import optimal_mission
-    from hepsopt.energy_sizing import design_vehicle, load_range_sizing
     from hepsopt.errors import InfeasibleError
+    from hepsopt.hybrid.ems import optimal_mission
+    from hepsopt.hybrid.energy_sizing import design_vehicle, load_range_sizing
 
     veh = design_vehicle(load_range_sizing("size_range"), load_vehicle(), 5.469177767650343, 1.9326167959750333)
     mission = load_mission("lake_tour")

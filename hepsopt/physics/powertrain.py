@@ -8,8 +8,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from .ranges import Range
 from .smooth import smax, smin
-from .validity import Range
 
 #: The paper's drivetrain (``drivetrain = paper``) sums a wheel torque and a propeller torque that turn at two
 #: speeds; one rotor has one speed, so wherever the propeller takes torque faster than the wheels' motor-side

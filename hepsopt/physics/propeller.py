@@ -13,8 +13,8 @@ from typing import Any
 
 import casadi as ca
 
+from .ranges import Range
 from .smooth import select, smax, smin
-from .validity import Range
 
 #: The linear open-water curves stand for a B4-55-like propeller between bollard pull (J = 0) and zero thrust
 #: (J = J_T0); beyond J_T0 the propeller brakes and the straight lines mean nothing.

@@ -34,8 +34,8 @@ import casadi as ca
 
 from . import land, water
 from .options import ModelOptions
+from .ranges import Range, outputs
 from .smooth import select, smax
-from .validity import Range, outputs
 
 #: eq (25)'s S_BH beam term as printed (the other terms use C_M*B = 1.701)
 PRINTED_SBH_BEAM_M = 1.5043

@@ -12,34 +12,13 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Iterable
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-PREFIX = "valid:"
+from .ranges import PREFIX, Range, outputs
 
-
-@dataclass(frozen=True)
-class Range:
-    """The range [low, high] of one quantity inside which an empirical ``model`` was fitted or holds."""
-
-    model: str
-    quantity: str
-    low: float
-    high: float
-    source: str
-
-    @property
-    def output_name(self) -> str:
-        """The name of the output that carries the quantity: ``valid:<model>:<quantity>``."""
-        return f"{PREFIX}{self.model}:{self.quantity}"
-
-
-def outputs(ranges: Iterable[Range], values: dict[str, Any]) -> dict[str, Any]:
-    """``{range.output_name: values[range.quantity]}`` for the ranges whose quantity is in ``values``."""
-    return {r.output_name: values[r.quantity] for r in ranges if r.quantity in values}
-
+__all__ = ["PREFIX", "Range", "assess", "describe", "excess", "merge", "outputs", "warn", "where_text"]
 
 @functools.cache
 def _registry() -> dict[str, Range]:

@@ -34,8 +34,8 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from .ranges import Range, outputs
 from .smooth import select, smax, smin
-from .validity import Range, outputs
 
 #: The data base of the Holtrop-Mennen regression (Holtrop 1984, Table 1, all ship types together).
 HOLTROP_MENNEN_RANGES: tuple[Range, ...] = (

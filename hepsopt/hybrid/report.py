@@ -9,15 +9,16 @@ from typing import Any
 
 import numpy as np
 
-from .hybrid import Mission, Powertrain, mission_summary
-from .outdir import open_text, write_text
-from .solution_report import _num
+from ..outdir import open_text, write_text
+from ..solution_report import _num
+from .mission import Mission
+from .powertrain import Powertrain, mission_summary
 
 
 def write_mission(pt: Powertrain, mission: Mission, model: str, out: Path) -> list[Path]:
     """``mission.json`` (the summary, the EMS, the mission and the vehicle) and ``timeseries.csv``."""
     out.mkdir(parents=True, exist_ok=True)
-    from . import __version__
+    from .. import __version__
 
     data: dict[str, Any] = {**mission_summary(pt), "ems": pt.ems, "model": model,
                             "mission": {"name": mission.name, "source": mission.source, "repeats": mission.repeats,
@@ -40,7 +41,7 @@ def write_mission(pt: Powertrain, mission: Mission, model: str, out: Path) -> li
 
 def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     """Speed and SOC against time with the engine's on-bands, and the power flows."""
-    from .plots import _save, plt
+    from ..plots import _save, plt
 
     s = {k: np.asarray(v) for k, v in pt.ledger.series.items()}
     t = s["t"]
@@ -86,7 +87,7 @@ def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     paths.append(_save(fig, out / "energy_split.png"))
 
     # the engine's operating points on its fuel map
-    from .physics import generator
+    from ..physics import generator
 
     fig, ax = plt.subplots(figsize=(6.5, 4.4))
     rated = veh.generator_power_kw * 1e3

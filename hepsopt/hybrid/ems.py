@@ -36,11 +36,11 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from . import interrupt
-from .errors import InfeasibleError, InputError, SolverError
-from .physics import battery, generator
-from .physics.options import ModelOptions
-from .vehicle import Vehicle
+from .. import interrupt
+from ..errors import InfeasibleError, InputError, SolverError
+from ..physics import battery, generator
+from ..physics.options import ModelOptions
+from ..vehicle import Vehicle
 
 #: IPOPT settings of the optimal EMS (a smooth, nearly convex problem)
 IPOPT = {"tol": 1e-9, "acceptable_tol": 1e-7, "max_iter": 500, "print_level": 0, "sb": "yes",
@@ -82,7 +82,8 @@ def mission_demand(mission: Any, vehicle: Vehicle, options: ModelOptions) -> tup
     generator's rating, regeneration up to the battery's charge limit (``demand_only``: no SOC path is
     simulated, so the demand never depends on one; the optimal EMS keeps the SOC window and shares the
     limits between the battery and the generator itself)."""
-    from .hybrid import Powertrain, drive_mission
+    from .mission import drive_mission
+    from .powertrain import Powertrain
 
     return demand_of(drive_mission(mission, Powertrain(vehicle, options, "schedule", demand_only=True)))
 
@@ -360,7 +361,8 @@ def optimal_mission(mission: Any, vehicle: Vehicle, options: ModelOptions, soc_f
                     ) -> tuple[Any, OptimalEMS]:
     """Solve the optimal EMS of a mission and replay its schedule through the simulator: (the replayed
     :class:`hepsopt.hybrid.Powertrain`, with ``optimal`` set; the solution with its replay errors)."""
-    from .hybrid import Powertrain, drive_mission
+    from .mission import drive_mission
+    from .powertrain import Powertrain
 
     dt, p_motor = mission_demand(mission, vehicle, options)
     sol = solve_optimal_ems(dt, p_motor, vehicle, soc_final)

@@ -32,11 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
-from .physics import battery, generator
-from .physics.options import ModelOptions, model_options
-from .sizing_spec import MassField
-from .vehicle import FIELDS, Vehicle, load_vehicle
+from ..errors import InputError
+from ..physics import battery, generator
+from ..physics.options import ModelOptions, model_options
+from ..sizing_spec import MassField
+from ..vehicle import FIELDS, Vehicle, load_vehicle
 
 DESIGN = ("battery_capacity_kwh", "generator_power_kw")
 
@@ -110,8 +110,8 @@ def _number(key: str, value: Any, where: str) -> float:
 
 def load_range_sizing(name_or_path: str) -> RangeSpec:
     """Load an energy-sizing TOML (``kind = "energy_sizing"``) by name or path; one-line errors naming the field."""
-    from .hybrid import CYCLES, load_cycle
-    from .problems import find_problem, read_problem_file
+    from ..problems import find_problem, read_problem_file
+    from .powertrain import CYCLES, load_cycle
 
     path, data, where = read_problem_file(name_or_path, "energy_sizing", {
         "kind", "name", "description", "vehicle", "model", "range", "design", "mass_model", "swarm"})
@@ -178,7 +178,8 @@ def load_range_sizing(name_or_path: str) -> RangeSpec:
 # --- the mission and its demand ----------------------------------------------------------------------------
 def range_mission(spec: RangeSpec) -> Any:
     """The required range as a mission: the land cycle repeated to at least ``land_km``, then the crossing."""
-    from .hybrid import Mission, load_cycle
+    from .mission import Mission
+    from .powertrain import load_cycle
 
     t, v = load_cycle(spec.cycle)
     lap_km = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t))) / 1e3
@@ -231,7 +232,8 @@ def range_demand(spec: RangeSpec, vehicle: Vehicle, options: ModelOptions, centr
     +/- MASS_STEP_KG around it), expressed about the packaged mass, and the peak electrical power of the egress
     (its full-envelope run) at the packaged mass."""
     from .ems import demand_of
-    from .hybrid import Powertrain, drive_mission
+    from .mission import drive_mission
+    from .powertrain import Powertrain
 
     t0 = time.perf_counter()
     mission = range_mission(spec)
@@ -426,7 +428,8 @@ def verify_design(spec: RangeSpec, vehicle: Vehicle, options: ModelOptions, batt
                   thermostat: bool = True) -> dict[str, Any]:
     """Re-simulate the range mission with the full simulator at a design's own mass: under the thermostat,
     and (with ``schedule``, W per step) the optimal schedule replayed; and the egress at that mass."""
-    from .hybrid import Powertrain, drive_mission, mission_summary
+    from .mission import drive_mission
+    from .powertrain import Powertrain, mission_summary
 
     veh = design_vehicle(spec, vehicle, battery_capacity_kwh, generator_power_kw)
     mission = range_mission(spec)
@@ -440,8 +443,8 @@ def verify_design(spec: RangeSpec, vehicle: Vehicle, options: ModelOptions, batt
         m = mission_summary(pt)
         out["optimal_replay"] = {k: m[k] for k in ("fuel_kg", "soc_min", "soc_final", "energy_balance_rel_error")}
     if spec.egress and egress:
-        from .egress import EgressSolver, parameter_vector
-        from .problems import load_problem
+        from ..egress import EgressSolver, parameter_vector
+        from ..problems import load_problem
 
         problem = load_problem(spec.egress)
         ev = veh.replace(**problem.vehicle_overrides) if problem.vehicle_overrides else veh

@@ -6,15 +6,15 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..outdir import write_text
+from ..solution_report import _num
 from .energy_sizing import RangeSpec
-from .outdir import write_text
-from .solution_report import _num
 
 
 def write_energy_sizing(out_data: dict[str, Any], spec: RangeSpec, out: Path) -> Path:
     """``energy_sizing.json``: every number of :func:`hepsopt.energy_sizing.size_range` (arrays left out)."""
     out.mkdir(parents=True, exist_ok=True)
-    from . import __version__
+    from .. import __version__
 
     data = {k: v for k, v in out_data.items() if not k.startswith("_")} | {"source": spec.source,
                                                                           "hepsopt": __version__}
@@ -66,7 +66,7 @@ def format_energy_summary(d: dict[str, Any]) -> str:
 
 def plot_energy_sizing(d: dict[str, Any], spec: RangeSpec, out: Path) -> list[Path]:
     """The design space as the swarm saw it with both designs, and the SOC over the range of each."""
-    from .plots import _save, plt
+    from ..plots import _save, plt
 
     paths = []
     fig, ax = plt.subplots(figsize=(7.5, 5.2))

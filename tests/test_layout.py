@@ -1,0 +1,80 @@
+"""The house by domain: no import circles between hepsopt's modules (deferred imports inside functions included),
+and the package's public names listed and importable."""
+
+import ast
+from pathlib import Path
+
+import hepsopt
+
+ROOT = Path(hepsopt.__file__).resolve().parent
+
+
+def _module_graph() -> dict[str, set[str]]:
+    """Each module's hepsopt imports (every ``import``/``from ... import`` anywhere in it), by module name."""
+    files = {}
+    for path in ROOT.rglob("*.py"):
+        parts = path.relative_to(ROOT.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        files[name] = path
+    graph: dict[str, set[str]] = {name: set() for name in files}
+    for name, path in files.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                base = package.split(".")[:len(package.split(".")) - max(node.level - 1, 0)] if node.level else []
+                module = ".".join([*base, node.module] if node.module else base) if node.level else node.module
+                subs = [f"{module}.{a.name}" for a in node.names if f"{module}.{a.name}" in files]
+                for target in subs if len(subs) == len(node.names) else [module, *subs]:
+                    if target in files and target != name:
+                        graph[name].add(target)
+            elif isinstance(node, ast.Import):
+                graph[name].update(a.name for a in node.names if a.name in files and a.name != name)
+    return graph
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_circles():
+    graph = _module_graph()
+    assert "hepsopt.hybrid.powertrain" in graph["hepsopt.hybrid.mission"]  # the graph sees relative imports
+    assert "hepsopt.hybrid.ems" in graph["hepsopt.hybrid.run"]  # and deferred ones
+    assert _cycles(graph) == []
+    # a circle is found when there is one
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_public_names_are_listed_and_importable():
+    assert set(hepsopt.__all__) <= set(dir(hepsopt))
+    for name in hepsopt.__all__:
+        assert getattr(hepsopt, name) is not None
+    from hepsopt.hybrid import Powertrain, run_mission  # the domain package keeps its names
+    assert Powertrain.__module__ == "hepsopt.hybrid.powertrain" and callable(run_mission)
