@@ -160,12 +160,12 @@ def grade_top_speed(vehicle: Vehicle, options: ModelOptions, grade_percent: floa
 
 def transition_law(vehicle: Vehicle, options: ModelOptions, angle_rad: float) -> ControlLaw | None:
     """The control law of the transition replay: None (the simulator's full-envelope wheel force, the paper's)
-    or, with the open-water propeller, the egress's full-envelope law (:mod:`hepsopt.egress_phases`), which also
+    or, with the open-water propeller, the egress's full-envelope law (:mod:`hepsopt.egress.phases`), which also
     drives the propeller while it is immersed: in the consistent model the rear wheels carry no load at the
     toe, so the propeller must push the vehicle onto its wheels."""
     if options.propeller_thrust != "open_water":
         return None
-    from . import egress_phases
+    from .egress import phases as egress_phases
 
     problem = {"slipway_angle_rad": angle_rad, "start_distance_m": 0.0, "end_distance_m": TRANSITION_END_M,
                "start_speed_m_s": TRANSITION_U0_M_S, "max_time_s": 60.0, "generator_output_W": 0.0}

@@ -28,8 +28,9 @@ import casadi as ca
 import numpy as np
 from scipy.optimize import brentq
 
-from . import egress_phases, phases
+from . import phases
 from .egress import INFEASIBLE_STATUSES, EgressSolver, SolveResult, parameter_vector
+from .egress import phases as egress_phases
 from .errors import HepsoptError, InfeasibleError, InputError, SolverError
 from .ocp import linear_solver
 from .ocp.codesign import CoDesignNLP, CoDesignResult, DesignVariables, Scenario

@@ -29,7 +29,7 @@ from hepsopt.doe import (
 )
 from hepsopt.doe_report import write_reports
 from hepsopt.egress import EgressSolver, parameter_vector
-from hepsopt.egress_phases import egress_phase
+from hepsopt.egress.phases import egress_phase
 from hepsopt.errors import InputError
 from hepsopt.problems import load_problem
 

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import pytest
 
-from hepsopt import egress_phases
 from hepsopt.egress import parameter_vector
+from hepsopt.egress import phases as egress_phases
 from hepsopt.physics import propeller, slipway, validity, water
 from hepsopt.physics.model_vehicle import effective_vehicle
 from hepsopt.physics.options import CONSISTENT, PAPER

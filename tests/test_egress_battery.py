@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import quad
 
 from hepsopt.egress import EgressSolver, add_battery_states
-from hepsopt.egress_phases import battery_rates
+from hepsopt.egress.phases import battery_rates
 from hepsopt.hybrid import Powertrain
 from hepsopt.physics import battery
 from hepsopt.physics.options import model_options

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from hepsopt.egress import LIMIT_CHECK_POINTS, EgressSolver, parameter_vector
+from hepsopt.egress import EgressSolver, parameter_vector
 from hepsopt.ocp.collocation import radau_scheme
+from hepsopt.ocp.refine import LIMIT_CHECK_POINTS
 from hepsopt.ocp.solution import PhaseSolution, Solution
 from hepsopt.problems import load_problem
 

@@ -12,8 +12,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from hepsopt import egress_phases, phases, sizing
+from hepsopt import phases, sizing
 from hepsopt.egress import EgressSolver, parameter_vector
+from hepsopt.egress import phases as egress_phases
 from hepsopt.errors import InputError
 from hepsopt.hybrid import Powertrain
 from hepsopt.physics import motor, propeller, thermal

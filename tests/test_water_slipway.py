@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from hepsopt import egress_phases, phases
+from hepsopt import phases
+from hepsopt.egress import phases as egress_phases
 from hepsopt.errors import InputError
 from hepsopt.paper import replay_water, top_speed
 from hepsopt.physics import propeller, slipway, validity, water

@@ -30,22 +30,22 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from . import phases
-from .ocp.multiphase import Phase
-from .physics import battery, motor, propeller, slipway
-from .physics.model_vehicle import effective_vehicle
-from .physics.options import ModelOptions
-from .physics.powertrain import (
+from .. import phases
+from ..ocp.multiphase import Phase
+from ..physics import battery, motor, propeller, slipway
+from ..physics.model_vehicle import effective_vehicle
+from ..physics.options import ModelOptions
+from ..physics.powertrain import (
     DRIVETRAIN_RANGES,
     envelope_torque,
     propeller_motor,
     wheel_force_from_torque,
     wheel_motor_speed,
 )
-from .physics.smooth import smax, smin
-from .simulate import CONTROL_NAMES as CONTROL_NAMES_SIM
-from .simulate import LAW_STATES, phase_functions, state_names, thermal_vehicle
-from .vehicle import NAMES, Vehicle
+from ..physics.smooth import smax, smin
+from ..simulate import CONTROL_NAMES as CONTROL_NAMES_SIM
+from ..simulate import LAW_STATES, phase_functions, state_names, thermal_vehicle
+from ..vehicle import NAMES, Vehicle
 
 STATES = ("s", "v", "E_batt")
 #: the states of a phase that carries the winding temperature

@@ -1,0 +1,342 @@
+"""Optimal egress: a problem and a vehicle -> a multiphase OCP, solved, verified and diagnosed.
+
+:class:`EgressSolver` builds the parametric NLP once (``build_s``) and re-solves it at any vehicle or
+problem parameter values, warm-started from a previous solution; it owns the three pieces around the
+NLP: the initial guess (a forward simulation of the full-envelope control law), the verification
+(the optimal controls replayed through the adaptive simulator) and the diagnosis of a problem
+without a solution.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from .. import interrupt
+from ..errors import InfeasibleError, SolverError
+from ..ocp import linear_solver
+from ..ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
+from ..ocp.refine import (
+    RefinementPass,
+    TranscriptionCache,
+    retried,
+    solve_refined,
+)
+from ..ocp.replay import IntervalIntegrator
+from ..ocp.solution import Solution
+from ..physics import battery, thermal, validity
+from ..physics.options import ModelOptions
+from ..physics.powertrain import propeller_motor
+from ..problems import Problem
+from ..vehicle import Vehicle
+from . import phases as egress_phases
+from .envelope import EnvelopeMixin
+from .result import (  # noqa: F401
+    INFEASIBLE_STATUSES,
+    SLIP_JUMP_RAD_S,
+    TIME_ENERGY_TIE_S_PER_J,
+    EnvelopeRun,
+    SolveResult,
+    _check_wedge_fits,
+    _wedge_ratio,
+    _with_winding,
+    add_battery_states,
+    add_winding,
+    limits_exceeded,
+    pack_balance,
+    parameter_vector,
+)
+from .verify import VerifyMixin
+
+
+class EgressSolver(EnvelopeMixin, VerifyMixin):
+    """A problem's NLP, built once and re-solved at many parameter values."""
+
+    def __init__(self, problem: Problem, options: ModelOptions | None = None, time_limit_s: float | None = None,
+                 thermal_bound: bool = False):
+        """``time_limit_s``: IPOPT's wall-clock limit for each NLP solve (None: no limit). ``thermal_bound``:
+        the phases carry the winding temperature as a state, bounded by 1 (with ``motor_thermal =
+        winding``, a solve whose horizon is long enough for the limit to bind is handed to such a solver,
+        see :meth:`solve`)."""
+        self.problem = problem
+        self.time_limit_s = time_limit_s
+        self.options = options if options is not None else problem.options()
+        self.eps = float(problem.solver["smoothing"])
+        self.thermal_bound = thermal_bound
+        self.phases = [egress_phases.egress_phase(name, self.options, self.eps, thermal_bound)
+                       for name in problem.phases]
+        self.states = self.phases[0].states
+        self._bounded: EgressSolver | None = None
+        self.transcription: Transcription | None = None
+        self._last: SolveResult | None = None
+        self._scales: list[tuple[float, np.ndarray]] = []
+        self._objective_scale = 1.0
+        self._cache: TranscriptionCache | None = None
+        self._replayers: dict[tuple[int, int], IntervalIntegrator] = {}
+
+    # --- the OCP ----------------------------------------------------------------------------------
+    def _start_end(self, p: Any) -> tuple[Any, list[Any]]:
+        names = self.problem.phases
+        _, _, prob = egress_phases.split_parameters(p)
+        start = -prob["start_distance_m"] if names[0] == "water" else 0.0 * prob["end_distance_m"]
+        ends = []
+        for k, name in enumerate(names):
+            last = k == len(names) - 1
+            if name == "water":
+                ends.append(0.0 * prob["end_distance_m"])
+            elif name == "transition" and not last:
+                ends.append(egress_phases.emergence_distance(p, self.options))
+            else:
+                ends.append(prob["end_distance_m"])
+        return start, ends
+
+    def _ocp(self) -> MultiphaseOCP:
+        """The OCP of the problem's phases, scaled from the envelope law's trajectory."""
+        n = len(self.phases)
+        nx = len(self.states)
+        x0 = ca.SX.sym("x0", nx * n)
+        xf = ca.SX.sym("xf", nx * n)
+        durations = ca.SX.sym("T", n)
+        p = ca.SX.sym("p", len(egress_phases.PARAMETER_NAMES))
+        _, _, prob = egress_phases.split_parameters(p)
+        start, ends = self._start_end(p)
+        veh, _, _ = egress_phases.split_parameters(p)
+        e = [x0[0] - start, x0[1] - prob["start_speed_m_s"], x0[2]]
+        names = ["s0", "v0", "E0"]
+        if self.thermal_bound:
+            e += [x0[3] - veh.initial_winding_temperature, x0[4] - veh.initial_housing_temperature]
+            names += ["theta0", "theta_h0"]
+            if "theta_p" in self.states:  # the propeller motor starts at the same temperatures
+                e += [x0[5] - veh.initial_winding_temperature, x0[6] - veh.initial_housing_temperature]
+                names += ["theta_p0", "theta_ph0"]
+        i_soc = self.states.index(egress_phases.SOC) if egress_phases.SOC in self.states else -1
+        if i_soc >= 0:
+            e.append(x0[i_soc] - veh.soc_initial)
+            names.append("soc0")
+        e += [(xf[nx * k] - ends[k]) for k in range(n)]
+        lb, ub = [0.0] * len(e), [0.0] * len(e)
+        names += [f"s_end.{ph}" for ph in self.problem.phases]
+        if self.problem.objective == "energy":
+            e.append(ca.sum1(durations) - prob["max_time_s"])
+            lb.append(-np.inf)
+            ub.append(0.0)
+            names.append("arrival_time")
+            objective = xf[nx * (n - 1) + 2]
+            if i_soc >= 0:  # the chemical energy the pack gives up, its R I^2 losses included
+                objective = battery.chemical_energy_J(x0[i_soc], xf[nx * (n - 1) + i_soc], veh)
+        else:
+            objective = ca.sum1(durations)
+            if self.options.drivetrain in ("single_motor", "two_motors"):
+                # equal least times (a clutch that slips where the wheels are at their grip anyway; a propeller motor
+                # turning a propeller out of the water): the least energy
+                objective = objective + TIME_ENERGY_TIE_S_PER_J * xf[nx * (n - 1) + 2]
+        phases = [egress_phases.with_scales(mp.ocp, t, sc)
+                  for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
+        return MultiphaseOCP(
+            phases=phases, n_params=len(egress_phases.PARAMETER_NAMES),
+            objective=ca.Function("objective", [x0, xf, durations, p], [objective]),
+            boundary=ca.Function("boundary", [x0, xf, durations, p], [ca.vertcat(*e)]),
+            boundary_lb=np.array(lb), boundary_ub=np.array(ub), boundary_names=tuple(names),
+            objective_scale=self._objective_scale,
+            control_regularization=float(self.problem.solver["regularization"]))
+
+    def _ipopt(self) -> dict[str, Any]:
+        solver = self.problem.solver
+        opts: dict[str, Any] = {"max_iter": int(solver["max_iter"]), "tol": float(solver["tol"])}
+        if self.time_limit_s is not None:
+            opts["max_wall_time"] = float(self.time_limit_s)
+        return opts
+
+    # --- solve --------------------------------------------------------------------------------------
+    def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
+              refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None,
+              guess: Solution | None = None,
+              on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None) -> SolveResult:
+        """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
+
+        By default every call starts like ``hepsopt solve``, from the full-envelope law, so its answer
+        does not depend on what this solver solved before. ``warm``: start from this solver's last
+        result instead (fewer iterations near it; on this non-convex NLP the answer may then depend on
+        the history); ``start``: the result to warm-start from. On the NLP a start was solved on, its
+        multipliers are reused. ``envelope``: also simulate the full-envelope law (the bound
+        ``envelope_time_s``); default only when there is no start. ``guess``: a trajectory (a
+        :class:`Solution` of these phases, on any mesh) to start from instead of the envelope law, which
+        then need not get up (near the edge of feasibility an optimal control climbs where the envelope
+        law, a sub-optimal one, stalls); the scales are then the guess's. Raises :class:`InfeasibleError`
+        (with the binding limit) or :class:`SolverError`; Ctrl-C raises :class:`KeyboardInterrupt`,
+        never a solver failure (:func:`hepsopt.interrupt.guard`). ``on_outputs``: called with the optimal
+        solution's output series (:attr:`SolveResult.outputs`) as soon as they exist, before the
+        verification (``solve`` starts drawing its figures there).
+        """
+        with interrupt.guard():
+            return self._solve(vehicle, problem, warm, verify, refine, start, envelope, guess, on_outputs)
+
+    def _solve(self, vehicle: Vehicle, problem: Problem | None, warm: bool, verify: bool, refine: bool,
+               start: SolveResult | None, envelope: bool | None, guess: Solution | None = None,
+               on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None) -> SolveResult:
+        problem = problem or self.problem
+        p = parameter_vector(vehicle, problem)
+        timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
+                  "iterations": 0}
+        t_start = time.perf_counter()
+        self.check_geometry(vehicle, problem)
+        if start is None and warm:
+            start = self._last
+        run = None
+        if guess is not None:
+            # scaled from the guess: its phases' durations and largest states
+            self._set_scales([(ph.duration, np.abs(ph.x).max(axis=1)) for ph in guess.phases],
+                             guess.final_time if problem.objective == "time" else float(guess.phases[-1].x[2, -1]))
+        elif envelope or start is None or self.transcription is None:
+            run = self.envelope(p)
+            if run.stalled:
+                raise InfeasibleError(f"infeasible: {run.diagnosis}")
+        timing["guess_s"] = time.perf_counter() - t_start
+        if self.options.motor_thermal == "winding" and not self.thermal_bound:
+            horizon = run.final_time_s if run is not None else 1.05 * (
+                guess.final_time if guess is not None else start.final_time_s)  # type: ignore[union-attr]
+            if problem.objective == "energy":
+                horizon = max(horizon, problem.si()["max_time_s"])
+            machines = [vehicle, *([propeller_motor(vehicle)] if self.options.drivetrain == "two_motors" else [])]
+            if any(thermal.can_reach_limit(horizon, machine) for machine in machines):
+                # long enough for the winding limit to act: the phases with the winding temperature, bounded
+                # (kept out of the others: an extra state that cannot bind only makes IPOPT's path fragile,
+                # measured at mu = 0.35 and at 10 deg, mu = 0.6)
+                if self._bounded is None:
+                    self._bounded = EgressSolver(self.problem, self.options, self.time_limit_s, thermal_bound=True)
+                return self._bounded._solve(vehicle, problem, warm, verify, refine, None, envelope,
+                                            _with_winding(guess, self._bounded, vehicle, p), on_outputs)
+        if run is not None:
+            # scaled from this point's envelope run, every time: the scales are NLP parameters, so a kept
+            # NLP solves this point as a fresh one would, whatever it was built at
+            self._set_scales([(float(traj.t[-1] - traj.t[0]),
+                               np.array([np.abs(traj.states[n]).max() for n in self.states]))
+                              for traj in run.trajectories],
+                             run.final_time_s if problem.objective == "time"
+                             else float(run.trajectories[-1].states["E_batt"][-1]))
+        if self.transcription is None:
+            timing["build_s"] += self._build(self._initial_meshes(problem))
+            assert self.transcription is not None
+            self._cache = TranscriptionCache(self.transcription.ocp, self._ipopt())
+            self._cache.add(self.transcription)
+        if guess is None and self.options.drivetrain == "single_motor":
+            # the first mesh with a boundary where this point's envelope law's slip jumps (same shape, so the same
+            # NLP), warm or cold alike: a control is continuous inside an interval, and the refinement keeps the
+            # branch each interval starts on, so the answer depends on where the first mesh puts the jump
+            run = run if run is not None else self.envelope(p)
+            if not run.stalled:
+                self.transcription = self.transcription.on(self._aligned_meshes(run, p))
+        res, run = self._first_solve(p, start, run, timing, guess)
+        if not res.success:
+            run = run if run is not None else self.envelope(p)
+            if run.stalled:
+                raise InfeasibleError(f"infeasible: {run.diagnosis}")
+            if res.status in INFEASIBLE_STATUSES:
+                pack = self._pack_diagnosis(run, p)
+                if pack:
+                    raise InfeasibleError(f"infeasible: {pack}")
+                raise InfeasibleError(f"infeasible: IPOPT {res.status} although the envelope law gets up in "
+                                      f"{run.final_time_s:.2f} s; check the arrival-time bound and the end conditions")
+            raise SolverError(f"IPOPT did not converge: {res.status} after {res.iterations} iterations")
+        base = res
+        passes: list[RefinementPass] = []
+        col_err = float("nan")
+        final_tr = self.transcription
+        if refine:
+            tr = self.transcription
+            assert tr is not None
+            t1 = time.perf_counter()
+            mesh_cfg = problem.mesh
+            final_tr, res, passes, _ = solve_refined(
+                tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
+                max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
+                result=res, cache=self._cache, corner_resolution=float(mesh_cfg["corner_resolution"]),
+                limit_tolerance=float(mesh_cfg["limit_tolerance"]))
+            later = passes[1:]
+            timing["build_s"] += sum(ps.build_s for ps in later)
+            timing["solve_s"] += sum(ps.solve_s for ps in later)
+            timing["iterations"] += sum(ps.iterations for ps in later)
+            timing["refine_s"] = time.perf_counter() - t1 - sum(ps.build_s + ps.solve_s for ps in later)
+            col_err = passes[-1].max_error
+            if not res.success:
+                raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
+        sol = res.solution
+        limit = float(problem.si()["max_time_s"])
+        if problem.objective == "time" and sol.final_time > limit * (1 + 1e-9):
+            # the least time exceeds the bound, so no climb meets it (the energy objective has it as a row)
+            raise InfeasibleError(f"infeasible: the fastest climb takes {sol.final_time:.4g} s, more than "
+                                  f"max_time_s = {limit:g} s")
+        outputs = [self.phase_outputs(k, sol, p) for k in range(len(self.phases))]
+        if "theta" not in self.states:  # reported: the winding temperature along the solution
+            add_winding(outputs, vehicle)
+        if on_outputs is not None:
+            on_outputs(outputs)
+        verification: dict[str, Any] = {}
+        if verify:
+            t2 = time.perf_counter()
+            verification = self.verify(sol, p, outputs)
+            timing["verify_s"] = time.perf_counter() - t2
+        iterations = int(timing.pop("iterations"))
+        timing["total_s"] = time.perf_counter() - t_start
+        objective = sol.final_time if problem.objective == "time" else res.objective  # the time without its tie-break
+        result = SolveResult(status="optimal", objective=objective, final_time_s=sol.final_time,
+                             energy_J=float(sol.phases[-1].x[2, -1]), solution=sol, outputs=outputs,
+                             verification=verification, passes=passes, timing=timing, iterations=iterations,
+                             ipopt_status=res.status,
+                             envelope_time_s=run.final_time_s if run is not None else float("nan"), parameters=p,
+                             nlp=res, collocation_error=col_err,
+                             validity=validity.merge(e for mp, out in zip(self.phases, outputs, strict=True)
+                                                     for e in validity.assess(mp.name, out, out["t"], out["s"])))
+        result.limits_exceeded = limits_exceeded(outputs, problem.phases, self.options)
+        result.battery = pack_balance(sol, self.states, p)
+        result.solver = linear_solver.record([ps.attempts for ps in passes] if passes else [res.attempts])
+        result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
+                              "base_transcription": self.transcription, "solver": self})
+        self._last = result
+        return result
+
+    def _set_scales(self, scales: list[tuple[float, np.ndarray]], objective: float) -> None:
+        """The phases' (duration, state magnitudes) and the objective's magnitude (a time, or an energy
+        floored at 1 J) a solve starts from, applied to the kept NLP (its scales are NLP parameters)."""
+        self._scales = scales
+        self._objective_scale = objective if self.problem.objective == "time" else max(objective, 1.0)
+        if self.transcription is not None:
+            self.transcription = self.transcription.with_scales(
+                [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
+
+    def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
+                     timing: dict[str, float], trajectory: Solution | None = None
+                     ) -> tuple[NLPResult, EnvelopeRun | None]:
+        """Solve on the current NLP from ``trajectory``, ``start`` or the envelope law; if a warm start fails,
+        retry cold from the envelope law. Returns the result and the envelope run (if one was simulated)."""
+        assert self.transcription is not None
+        if trajectory is not None:
+            guess, warm_from = trajectory, None
+        else:
+            guess, warm_from = self._start_guess(start, p, run)
+        res = self.transcription.solve(p, guess, warm_from=warm_from,
+                                       primal=start is not None or trajectory is not None)
+        timing["solve_s"] += res.solve_s
+        timing["iterations"] += res.iterations
+        if not res.success and start is not None:
+            run = run if run is not None else self.envelope(p)
+            if not run.stalled:
+                guess, _ = self._start_guess(None, p, run)
+                failed = res
+                res = self.transcription.solve(p, guess)
+                res.attempts = [*failed.attempts,
+                                *retried(res.attempts, f"retry cold from the envelope law: {failed.status}")]
+                timing["solve_s"] += res.solve_s
+                timing["iterations"] += res.iterations
+        return res, run
+
+    def _build(self, meshes: list[Mesh]) -> float:
+        """Build the NLP on ``meshes``; returns the seconds it took."""
+        t0 = time.perf_counter()
+        self.transcription = Transcription(self._ocp(), meshes, self._ipopt())
+        return time.perf_counter() - t0
+
