@@ -19,19 +19,12 @@ from ..problems import Problem
 from ..simulate import ControlLaw, Trajectory, simulate
 from ..vehicle import NAMES, Vehicle
 from . import phases as egress_phases
-from .result import (  # noqa: F401
-    INFEASIBLE_STATUSES,
+from .result import (
     SLIP_JUMP_RAD_S,
-    TIME_ENERGY_TIE_S_PER_J,
     EnvelopeRun,
     SolveResult,
     _check_wedge_fits,
-    _wedge_ratio,
-    _with_winding,
     add_battery_states,
-    add_winding,
-    limits_exceeded,
-    pack_balance,
     parameter_vector,
 )
 

@@ -35,16 +35,12 @@ from ..problems import Problem
 from ..vehicle import Vehicle
 from . import phases as egress_phases
 from .envelope import EnvelopeMixin
-from .result import (  # noqa: F401
+from .result import (
     INFEASIBLE_STATUSES,
-    SLIP_JUMP_RAD_S,
     TIME_ENERGY_TIE_S_PER_J,
     EnvelopeRun,
     SolveResult,
-    _check_wedge_fits,
-    _wedge_ratio,
     _with_winding,
-    add_battery_states,
     add_winding,
     limits_exceeded,
     pack_balance,

@@ -16,21 +16,6 @@ from ..ocp.replay import IntervalIntegrator, hermite_crossing, replay_phase
 from ..ocp.solution import Solution
 from ..physics.powertrain import propeller_motor
 from . import phases as egress_phases
-from .result import (  # noqa: F401
-    INFEASIBLE_STATUSES,
-    SLIP_JUMP_RAD_S,
-    TIME_ENERGY_TIE_S_PER_J,
-    EnvelopeRun,
-    SolveResult,
-    _check_wedge_fits,
-    _wedge_ratio,
-    _with_winding,
-    add_battery_states,
-    add_winding,
-    limits_exceeded,
-    pack_balance,
-    parameter_vector,
-)
 
 
 class VerifyMixin:
