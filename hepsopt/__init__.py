@@ -17,7 +17,7 @@ __all__ = ["EgressSolver", "ModelOptions", "Problem", "Sizer", "SolveResult", "V
 _LAZY = {"run_doe": "api", "solve_problem": "api", "EgressSolver": "egress", "SolveResult": "egress",
          "replay_paper": "paper", "ModelOptions": "physics.options", "model_options": "physics.options",
          "Problem": "problems", "load_problem": "problems", "Vehicle": "vehicle",
-         "load_vehicle": "vehicle", "Sizer": "sizing", "size": "sizing", "load_sizing": "sizing_spec"}
+         "load_vehicle": "vehicle", "Sizer": "sizing", "size": "sizing", "load_sizing": "sizing"}
 
 # eager: the function's name is its module's, and the function must win over the submodule attribute. This is
 # the package's one heavy import (CasADi); a Ctrl-C during it, under ``python -m hepsopt`` (argv[0] is "-m" while

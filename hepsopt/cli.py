@@ -202,8 +202,8 @@ def _size_compare(args: argparse.Namespace, spec: Any, model: str, out: Path) ->
     ``comparison.json`` and the comparison's lines; exit 3 when no topology can meet the requirements."""
     from .errors import InfeasibleError
     from .outdir import write_text
-    from .sizing_compare import compare_drivetrains
-    from .sizing_report import format_summary, plot_sizing, write_sizing
+    from .sizing.compare import compare_drivetrains
+    from .sizing.report import format_summary, plot_sizing, write_sizing
 
     if args.pareto is not None:
         raise InputError("--pareto traces one topology's front: not with compare_drivetrains (size each with "
@@ -228,9 +228,8 @@ def _size_compare(args: argparse.Namespace, spec: Any, model: str, out: Path) ->
 def cmd_size(args: argparse.Namespace) -> int:
     from .errors import InfeasibleError, SolverError
     from .problems import _kind, find_problem
-    from .sizing import Sizer
-    from .sizing_report import format_summary, plot_sizing, write_sizing
-    from .sizing_spec import load_sizing
+    from .sizing import Sizer, load_sizing
+    from .sizing.report import format_summary, plot_sizing, write_sizing
 
     if _kind(find_problem(args.problem, "sizing")) == "energy_sizing":
         return cmd_size_energy(args)

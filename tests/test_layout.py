@@ -9,8 +9,9 @@ import hepsopt
 ROOT = Path(hepsopt.__file__).resolve().parent
 
 
-def _module_graph() -> dict[str, set[str]]:
-    """Each module's hepsopt imports (every ``import``/``from ... import`` anywhere in it), by module name."""
+def _module_graph(unresolved: list[str] | None = None) -> dict[str, set[str]]:
+    """Each module's hepsopt imports (every ``import``/``from ... import`` anywhere in it), by module name; a relative
+    import of no module of the package is added to ``unresolved``."""
     files = {}
     for path in ROOT.rglob("*.py"):
         parts = path.relative_to(ROOT.parent).with_suffix("").parts
@@ -23,6 +24,8 @@ def _module_graph() -> dict[str, set[str]]:
             if isinstance(node, ast.ImportFrom):
                 base = package.split(".")[:len(package.split(".")) - max(node.level - 1, 0)] if node.level else []
                 module = ".".join([*base, node.module] if node.module else base) if node.level else node.module
+                if node.level and module not in files and unresolved is not None:
+                    unresolved.append(f"{name}: from {'.' * node.level}{node.module or ''} import ...")
                 subs = [f"{module}.{a.name}" for a in node.names if f"{module}.{a.name}" in files]
                 for target in subs if len(subs) == len(node.names) else [module, *subs]:
                     if target in files and target != name:
@@ -61,6 +64,14 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
         if v not in index:
             visit(v)
     return found
+
+
+def test_every_relative_import_names_a_module_of_the_package():
+    """Deferred imports inside functions included: a module moved into a package keeps its relative imports right
+    (a ``from .physics`` left in a moved function failed only when that function ran)."""
+    unresolved: list[str] = []
+    _module_graph(unresolved)
+    assert unresolved == []
 
 
 def test_no_import_circles():

@@ -16,8 +16,7 @@ from hepsopt.errors import InputError
 from hepsopt.ocp.codesign import CoDesignNLP, DesignVariables, Scenario
 from hepsopt.ocp.multiphase import Mesh, MultiphaseOCP, Phase
 from hepsopt.ocp.solution import PhaseSolution, Solution
-from hepsopt.sizing import Sizer
-from hepsopt.sizing_spec import load_sizing
+from hepsopt.sizing import Sizer, load_sizing
 from hepsopt.vehicle import load_vehicle
 
 G = 9.81

@@ -22,7 +22,7 @@ from hepsopt.physics.model_vehicle import effective_vehicle
 from hepsopt.physics.options import CONSISTENT
 from hepsopt.physics.powertrain import envelope_torque, propeller_motor
 from hepsopt.problems import load_problem
-from hepsopt.sizing_spec import load_sizing
+from hepsopt.sizing import load_sizing
 from hepsopt.vehicle import load_vehicle
 
 TWO = CONSISTENT.replace(drivetrain="two_motors")

@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import InputError
 from ..physics import battery, generator
 from ..physics.options import ModelOptions, model_options
-from ..sizing_spec import MassField
+from ..sizing.spec import MassField
 from ..vehicle import FIELDS, Vehicle, load_vehicle
 
 DESIGN = ("battery_capacity_kwh", "generator_power_kw")

@@ -12,12 +12,13 @@ import casadi as ca
 import numpy as np
 import scipy
 
-from .outdir import write_text
-from .physics import thermal
-from .sizing import SizingResult, design_vehicle_toml
-from .sizing_spec import LOW_GEAR, SizingSpec
-from .solution_report import _num
-from .vehicle import FIELDS
+from ..outdir import write_text
+from ..physics import thermal
+from ..solution_report import _num
+from ..vehicle import FIELDS
+from .result import SizingResult
+from .sizer import design_vehicle_toml
+from .spec import LOW_GEAR, SizingSpec
 
 _UNITS = {"motor_mass": "kg", "rated_power": "kW", "weighted": "kg + weighted s"}
 
@@ -28,7 +29,7 @@ def _unit(name: str) -> str:
 
 def sizing_dict(res: SizingResult, spec: SizingSpec, model: str) -> dict[str, Any]:
     """Everything about a sizing as JSON-ready data."""
-    from . import __version__
+    from .. import __version__
 
     return {
         "status": res.status, "objective": _num(res.objective), "objective_kind": res.objective_name,
@@ -106,7 +107,7 @@ def format_summary(res: SizingResult, spec: SizingSpec) -> str:
 def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> list[Path]:
     """The transient scenarios against the sized envelope, the torque-speed plane with every scenario's
     operating points, and the Pareto front (when traced)."""
-    from .plots import _decorate, _motor_speed, _save, plt
+    from ..plots import _decorate, _motor_speed, _save, plt
 
     paths = []
     veh = res.vehicle

@@ -15,8 +15,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from .sizing import Sizer, SizingResult
-from .sizing_spec import SizingSpec
+from .result import SizingResult
+from .sizer import Sizer
+from .spec import SizingSpec
 
 
 @dataclass

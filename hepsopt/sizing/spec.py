@@ -30,11 +30,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from .errors import InputError
-from .physics.options import CHOICES, model_options
-from .physics.powertrain import PROPELLER_MOTOR_FIELDS
-from .problems import PROBLEM_FIELDS, Problem, load_problem, read_problem_file
-from .vehicle import FIELDS, check_value
+from ..errors import InputError
+from ..physics.options import CHOICES, model_options
+from ..physics.powertrain import PROPELLER_MOTOR_FIELDS
+from ..problems import PROBLEM_FIELDS, Problem, load_problem, read_problem_file
+from ..vehicle import FIELDS, check_value
 
 #: the design variable of the second (low) gear: the wheel reduction of the requirements with gear = "low"
 LOW_GEAR = "low_gear_ratio"
