@@ -128,9 +128,9 @@ class ChecksMixin:
                 if lasts < self.spec.mass_model["peak_duration_s"] * (1 - 1e-9):
                     return False, f"motor peak lasts {lasts:.3g} s"
         if self.two_motors:
-            values, lows, _, owners = self.propeller_motor_rows(ca.DM(np.asarray(z, float)))
-            for value, low, owner in zip(values, lows, owners, strict=True):
-                if float(value) < low - 1e-9:
+            values, owners = self.machine_rows(ca.DM(np.asarray(z, float)), "propeller_motor_", "propeller motor")
+            for value, owner in zip(values, owners, strict=True):
+                if float(value) < -1e-9:
                     return False, owner
         for k, req in enumerate(transient):
             try:

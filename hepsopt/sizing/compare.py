@@ -15,6 +15,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..solution_report import _num
 from .result import SizingResult
 from .sizer import Sizer
 from .spec import SizingSpec
@@ -76,10 +77,6 @@ class DrivetrainComparison:
                          f"(the mass model says {self.spec.mass_model['pto_mass_kg']:g} kg; inverters "
                          f"{self.spec.mass_model['inverter_mass_kg']:g} kg each)")
         return "\n".join(lines)
-
-
-def _num(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
 
 
 def compare_drivetrains(spec: SizingSpec, model: str | None = None, grid: bool = True,

@@ -53,7 +53,7 @@ class CoDesignMixin:
 
     def _rows(self, z: Any, m: Any, transient: list[Requirement], relaxed: tuple[str, ...] = ()
               ) -> tuple[list[Any], list[float], list[float], list[str]]:
-        """The design rows: per requirement, and the motor's own (peak >= rated, overload ratio)."""
+        """The design rows: per requirement, and each motor's own (:meth:`machine_rows`)."""
         exprs, lo, hi, owners = [], [], [], []
         for k, req in enumerate(transient):
             exprs.append(m[k])
@@ -72,39 +72,32 @@ class CoDesignMixin:
                     lo.append(0.0)
                     hi.append(np.inf)
                 owners.append(req.name)
-        peak, rated = self.value(z, "peak_power_kw"), self.value(z, "rated_power_kw")
-        if "peak_power_kw" in self.names or "rated_power_kw" in self.names:
-            exprs += [(peak - rated) / 10.0, (self.spec.mass_model["overload_ratio_max"] * rated - peak) / 10.0]
-            lo += [0.0, 0.0]
-            hi += [np.inf, np.inf]
-            owners += ["motor: peak >= rated", "motor: peak <= overload ratio x rated"]
-            if self.options.motor_thermal == "winding":
-                # the peak must last peak_duration_s from the initial winding and housing temperatures
-                motor = Vehicle.from_vector(self.vehicle_vector(z, None))
-                exprs.append(thermal.peak_margin(self.spec.mass_model["peak_duration_s"], motor))
-                lo.append(0.0)
-                hi.append(np.inf)
-                owners.append("motor: peak lasts peak_duration_s (winding temperature)")
-        if self.two_motors:  # the propeller motor's own rows
-            e, lo_p, hi_p, own = self.propeller_motor_rows(z)
-            exprs, lo, hi, owners = exprs + e, lo + lo_p, hi + hi_p, owners + own
+        machines = [("", "motor")] if "peak_power_kw" in self.names or "rated_power_kw" in self.names else []
+        if self.two_motors:
+            machines.append(("propeller_motor_", "propeller motor"))
+        for prefix, label in machines:  # each motor's own rows
+            rows, names = self.machine_rows(z, prefix, label)
+            exprs, owners = exprs + rows, owners + names
+            lo += [0.0] * len(rows)
+            hi += [np.inf] * len(rows)
         for i, owner in enumerate(owners):
             if owner in relaxed:
                 lo[i], hi[i] = -np.inf, np.inf
         return exprs, lo, hi, owners
 
-    def propeller_motor_rows(self, z: Any) -> tuple[list[Any], list[float], list[float], list[str]]:
-        """The propeller motor's rows (``two_motors``): peak >= rated, the overload ratio and, with the winding
-        model, the peak lasting ``peak_duration_s``."""
-        peak, rated = self.value(z, "propeller_motor_peak_power_kw"), self.value(z, "propeller_motor_rated_power_kw")
+    def machine_rows(self, z: Any, prefix: str = "", label: str = "motor") -> tuple[list[Any], list[str]]:
+        """A motor's own rows (>= 0 when met) and their owners: peak >= rated, the overload ratio and, with the
+        winding model, the full peak lasting ``peak_duration_s`` from the initial temperatures. ``prefix``: ""
+        for the (wheel) motor, ``propeller_motor_`` for the propeller motor of ``two_motors``."""
         mm = self.spec.mass_model
+        peak, rated = self.value(z, f"{prefix}peak_power_kw"), self.value(z, f"{prefix}rated_power_kw")
         exprs = [(peak - rated) / 10.0, (mm["overload_ratio_max"] * rated - peak) / 10.0]
-        owners = ["propeller motor: peak >= rated", "propeller motor: peak <= overload ratio x rated"]
+        owners = [f"{label}: peak >= rated", f"{label}: peak <= overload ratio x rated"]
         if self.options.motor_thermal == "winding":
-            machine = propeller_motor(Vehicle.from_vector(self.vehicle_vector(z, None)))
-            exprs.append(thermal.peak_margin(mm["peak_duration_s"], machine))
-            owners.append("propeller motor: peak lasts peak_duration_s (winding temperature)")
-        return exprs, [0.0] * len(exprs), [np.inf] * len(exprs), owners
+            veh = Vehicle.from_vector(self.vehicle_vector(z, None))
+            exprs.append(thermal.peak_margin(mm["peak_duration_s"], propeller_motor(veh) if prefix else veh))
+            owners.append(f"{label}: peak lasts peak_duration_s (winding temperature)")
+        return exprs, owners
 
     def _solver(self, req: Requirement) -> EgressSolver:
         if req.name not in self._solvers:
