@@ -47,14 +47,14 @@ def run_doe(problem: str, vary: list[str], design: str = "grid", samples: int = 
     ``values`` the ``--set`` values by name, ``workers`` the number of processes (default: the cores;
     a script needs no ``if __name__ == "__main__"`` guard), ``warm_start``: see
     :class:`hepsopt.doe.SweepConfig`, ``retry_failed``: run the points that failed or timed out again,
-    ``reports``: write results.csv, the maps and summary.md (:func:`hepsopt.doe_report.write_reports`)
+    ``reports``: write results.csv, the maps and summary.md (:func:`hepsopt.doe.report.write_reports`)
     at the end. Returns (output folder, report, boundary rows); ``report.interrupted`` after Ctrl-C
     (then the boundary is what was stored before it and no report is written).
     """
     from .doe import SweepConfig, SweepSpec, compute_boundary, parse_vary, run_sweep
     from .doe.executors import check_executor_flags
+    from .doe.report import write_reports
     from .doe.store import folder_lock
-    from .doe_report import write_reports
     from .outdir import prepare_output_dir
 
     check_executor_flags(workers, scheduler, dask_local)

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
+
+import numpy as np
 
 from .errors import InputError
 
@@ -82,3 +85,11 @@ def save_figure(fig: Any, path: str | Path, dpi: int = 110) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=dpi, format=Path(path).suffix.lstrip(".") or "png")
     return Path(path)
+
+
+def json_number(x: Any) -> Any:
+    """``x`` as JSON takes it: a float (numpy's too) as a Python float, NaN and infinities as None (JSON has
+    neither); anything else as it is."""
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    return x

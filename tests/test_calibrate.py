@@ -5,7 +5,7 @@ import math
 import pytest
 
 from hepsopt import paper
-from hepsopt.calibrate import CalibrationGroup, fit_group
+from hepsopt.paper.calibrate import CalibrationGroup, fit_group
 from hepsopt.physics.options import PAPER
 
 
@@ -41,7 +41,7 @@ def test_calibration_recovers_land_parameters(vehicle):
 
 
 def test_tolerance_use_is_the_worst_criterion_over_its_tolerance():
-    from hepsopt.calibrate import GROUPS, tolerance_use
+    from hepsopt.paper.calibrate import GROUPS, tolerance_use
 
     transition = GROUPS[0]
     rel = {"table2.a": 0.05, "table2.b": -0.09, "table6.a": 0.03, "table3.a": 0.01, "table3.b": -0.05,

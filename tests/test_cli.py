@@ -61,8 +61,8 @@ def test_unknown_scenario_is_rejected():
 _POOL_SCRIPT = """
 import json, pickle, sys
 from pathlib import Path
-from hepsopt.figure_pool import FigurePool
-from hepsopt.plots import plot_solution
+from hepsopt.reports.figure_pool import FigurePool
+from hepsopt.egress.plots import plot_solution
 outputs, phases = pickle.loads(Path(sys.argv[1]).read_bytes())
 with FigurePool() as pool:
     forked = pool.pid is not None

@@ -27,7 +27,7 @@ from hepsopt.doe import (
     point_key,
     sample_design,
 )
-from hepsopt.doe_report import write_reports
+from hepsopt.doe.report import write_reports
 from hepsopt.egress import EgressSolver, parameter_vector
 from hepsopt.egress.phases import egress_phase
 from hepsopt.errors import InputError

@@ -293,7 +293,7 @@ def test_a_steady_requirement_no_design_can_meet_is_found_at_once(tmp_path):
 
 def test_summary_writes_an_axle_that_lifts_off_as_no_load(tmp_path):
     """A least axle load of -0.033 N (the NLP's tolerance where an axle just lifts off) is no load, not a pull."""
-    from hepsopt.doe_report import write_summary
+    from hepsopt.doe.report import write_summary
 
     base = {"status": "optimal", "final_time_s": 2.0, "energy_J": 1e4, "peak_power_W": 9e3, "peak_traction_use": 1.0,
             "verification_error": 1e-7, "total_s": 1.0, "solver": {"used": ["mumps"], "retries": []}}

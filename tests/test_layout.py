@@ -89,3 +89,39 @@ def test_the_public_names_are_listed_and_importable():
         assert getattr(hepsopt, name) is not None
     from hepsopt.hybrid import Powertrain, run_mission  # the domain package keeps its names
     assert Powertrain.__module__ == "hepsopt.hybrid.powertrain" and callable(run_mission)
+
+
+#: the house's size limits (issue 27): a module holds one concern, a class one job
+MODULE_LINES, CLASS_LINES = 500, 300
+
+
+def _oversized(limit_module: int = MODULE_LINES, limit_class: int = CLASS_LINES) -> list[str]:
+    found = []
+    for path in sorted(ROOT.rglob("*.py")):
+        text = path.read_text()
+        where = path.relative_to(ROOT.parent)
+        if text.count("\n") > limit_module:
+            found.append(f"{where}: {text.count(chr(10))} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ClassDef) and node.end_lineno - node.lineno + 1 > limit_class:
+                found.append(f"{where}: class {node.name} {node.end_lineno - node.lineno + 1} lines")
+    return found
+
+
+def test_no_module_or_class_over_the_size_limits():
+    assert _oversized() == []
+    # the check sees a large module and a large class: with tighter limits the solver is named twice
+    tight = _oversized(limit_module=300, limit_class=200)
+    assert any(s.startswith("hepsopt/egress/solver.py: ") and "lines" in s for s in tight)
+    assert any("class EgressSolver" in s for s in tight)
+
+
+def test_the_domains_are_packages_and_their_old_flat_modules_are_gone():
+    """The layout shows the domains: each is a folder, and none of the flat modules it replaced is left beside it."""
+    for package in ("cli", "doe", "egress", "hybrid", "ocp", "paper", "physics", "reports", "sizing"):
+        assert (ROOT / package / "__init__.py").is_file(), package
+    for old in ("egress_phases", "solution_report", "sizing_spec", "sizing_report", "ems", "energy_sizing",
+                "mission_report", "calibrate", "report", "plots", "figure_pool", "html_report", "doe_report"):
+        assert not (ROOT / f"{old}.py").exists(), old
+    from hepsopt import paper
+    assert paper.replay_paper.__module__ == "hepsopt.paper.replay"

@@ -26,7 +26,7 @@ from hepsopt.doe import (
     parse_vary,
     run_point,
 )
-from hepsopt.doe_report import _grid, _panels
+from hepsopt.doe.report import _grid, _panels
 from hepsopt.errors import InputError
 from hepsopt.problems import find_problem, load_problem, problems_dirs
 from hepsopt.vehicle import load_vehicle, vehicle_file_changes
@@ -489,7 +489,7 @@ def test_the_motor_envelope_covers_the_water_operating_points():
     """In the water the motor turns with the propeller at 3700-4000 rpm, ashore with the wheels near
     1000 rpm: the envelope drawn must reach past both, and be min(T_max, P_max/w) there."""
     from hepsopt.api import solve_problem
-    from hepsopt.plots import motor_envelope
+    from hepsopt.egress.plots import motor_envelope
 
     problem, vehicle, res, _ = solve_problem("min_time_egress")
     rpm, torque = motor_envelope(res.outputs, problem.phases)

@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 
 from .. import interrupt
+from ..egress.report import peak_metrics
 from ..errors import InfeasibleError, InputError, SolverError
 from ..problems import Problem, load_problem
-from ..solution_report import peak_metrics
 from .designs import PAYLOAD, point_key
 
 MODES = ("optimal", "replay")

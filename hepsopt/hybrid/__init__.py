@@ -4,7 +4,8 @@ mission, the optimal EMS, the battery and generator sized for a range, and their
 Modules, each importing only those above it: :mod:`~hepsopt.hybrid.bus` (the DC bus and the energy ledger),
 :mod:`~hepsopt.hybrid.powertrain` (the vehicle on it: cycles, crossings, egresses), :mod:`~hepsopt.hybrid.mission`
 (the mission file), :mod:`~hepsopt.hybrid.ems` (the optimal EMS), :mod:`~hepsopt.hybrid.run` (a mission under an
-EMS), :mod:`~hepsopt.hybrid.energy_sizing` (battery and generator for a range), :mod:`~hepsopt.hybrid.report` and
+EMS), :mod:`~hepsopt.hybrid.range_spec` (a required range, read) and :mod:`~hepsopt.hybrid.energy_sizing` (battery and
+generator for it), :mod:`~hepsopt.hybrid.report` and
 :mod:`~hepsopt.hybrid.energy_report` (what they write).
 """
 

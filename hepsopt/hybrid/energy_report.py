@@ -6,9 +6,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..outdir import write_text
-from ..solution_report import _num
-from .energy_sizing import RangeSpec
+from ..outdir import json_number, write_text
+from .range_spec import RangeSpec
 
 
 def write_energy_sizing(out_data: dict[str, Any], spec: RangeSpec, out: Path) -> Path:
@@ -19,7 +18,7 @@ def write_energy_sizing(out_data: dict[str, Any], spec: RangeSpec, out: Path) ->
     data = {k: v for k, v in out_data.items() if not k.startswith("_")} | {"source": spec.source,
                                                                           "hepsopt": __version__}
     path = out / "energy_sizing.json"
-    write_text(path, json.dumps(data, indent=1, default=_num))
+    write_text(path, json.dumps(data, indent=1, default=json_number))
     return path
 
 
@@ -66,7 +65,7 @@ def format_energy_summary(d: dict[str, Any]) -> str:
 
 def plot_energy_sizing(d: dict[str, Any], spec: RangeSpec, out: Path) -> list[Path]:
     """The design space as the swarm saw it with both designs, and the SOC over the range of each."""
-    from ..plots import _save, plt
+    from ..figures import plt, save
 
     paths = []
     fig, ax = plt.subplots(figsize=(7.5, 5.2))
@@ -87,5 +86,5 @@ def plot_energy_sizing(d: dict[str, Any], spec: RangeSpec, out: Path) -> list[Pa
            title=f"{d['name']}: {d['range']['distance_km']:.0f} km range")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper right")
-    paths.append(_save(fig, out / "design_space.png"))
+    paths.append(save(fig, out / "design_space.png"))
     return paths

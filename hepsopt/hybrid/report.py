@@ -9,8 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ..outdir import open_text, write_text
-from ..solution_report import _num
+from ..outdir import json_number, open_text, write_text
 from .mission import Mission
 from .powertrain import Powertrain, mission_summary
 
@@ -27,7 +26,7 @@ def write_mission(pt: Powertrain, mission: Mission, model: str, out: Path) -> li
     if pt.optimal is not None:
         data["optimal"] = pt.optimal.summary()
     jpath = out / "mission.json"
-    write_text(jpath, json.dumps(data, indent=1, default=_num))
+    write_text(jpath, json.dumps(data, indent=1, default=json_number))
     cpath = out / "timeseries.csv"
     series = pt.ledger.series
     names = ["t", "v", "v_target", "soc", "P_motor", "P_battery", "P_generator", "engine_on"]
@@ -41,7 +40,7 @@ def write_mission(pt: Powertrain, mission: Mission, model: str, out: Path) -> li
 
 def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     """Speed and SOC against time with the engine's on-bands, and the power flows."""
-    from ..plots import _save, plt
+    from ..figures import plt, save
 
     s = {k: np.asarray(v) for k, v in pt.ledger.series.items()}
     t = s["t"]
@@ -68,7 +67,7 @@ def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     for ax in (a1, a2, a3):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
-    paths = [_save(fig, out / "mission.png")]
+    paths = [save(fig, out / "mission.png")]
 
     # the energy split: where the energy came from and where it went (MJ)
     lg = pt.ledger
@@ -84,7 +83,7 @@ def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     b2.tick_params(axis="x", labelrotation=30)
     for ax in (b1, b2):
         ax.grid(alpha=0.3, axis="y")
-    paths.append(_save(fig, out / "energy_split.png"))
+    paths.append(save(fig, out / "energy_split.png"))
 
     # the engine's operating points on its fuel map
     from ..physics import generator
@@ -108,5 +107,5 @@ def plot_mission(pt: Powertrain, mission: Mission, out: Path) -> list[Path]:
     ax.set(xlabel="electrical power (kW)", ylabel="g/kWh", title=f"engine-generator, {pt.ems} EMS")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    paths.append(_save(fig, out / "fuel_map.png"))
+    paths.append(save(fig, out / "fuel_map.png"))
     return paths

@@ -4,7 +4,7 @@ A :class:`Scenario` is a :class:`~hepsopt.ocp.multiphase.MultiphaseOCP` on its m
 vector is a function of the design ``z`` and of the scenario's own fixed parameters ``q``
 (``parameters(z, q) -> p``): the design enters every phase's dynamics, path rows and boundary
 conditions exactly as a parameter does in a single solve. The NLP's variables are the design (scaled)
-followed by every scenario's transcription (:func:`~hepsopt.ocp.multiphase.transcribe`); its objective
+followed by every scenario's transcription (:func:`~hepsopt.ocp.transcribe.transcribe`); its objective
 and its design constraints are functions of the design and of every scenario's Mayer value ``m``
 (its OCP objective: a final time, an energy). Like :class:`~hepsopt.ocp.multiphase.Transcription` it
 knows no vehicle: what the design means is the caller's.
@@ -19,20 +19,10 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .multiphase import (
-    DEFAULT_IPOPT,
-    Mesh,
-    MultiphaseOCP,
-    guess_on,
-    ipopt_solver,
-    pack_guess,
-    run_ipopt,
-    scale_values,
-    transcribe,
-    unpack_solution,
-    w_scale,
-)
+from .ipopt import DEFAULT_IPOPT, ipopt_solver, run_ipopt
+from .problem import Mesh, MultiphaseOCP
 from .solution import Solution
+from .transcribe import guess_on, pack_guess, scale_values, transcribe, unpack_solution, w_scale
 
 
 @dataclass
@@ -85,7 +75,7 @@ class CoDesignResult:
     w: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     lam_x: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     lam_g: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
-    #: every IPOPT attempt of the solve (:func:`hepsopt.ocp.multiphase.attempt_record`)
+    #: every IPOPT attempt of the solve (:func:`hepsopt.ocp.ipopt.attempt_record`)
     attempts: list[dict] = field(default_factory=list)
 
 

@@ -1,7 +1,7 @@
 """The NLP's first and second derivatives assembled from per-interval kernel derivatives.
 
 Every collocation defect and path row of a phase comes from one small SX kernel, mapped over the
-mesh intervals (:func:`hepsopt.ocp.multiphase.transcribe`). Asking CasADi for the Jacobian and the
+mesh intervals (:func:`hepsopt.ocp.transcribe.transcribe`). Asking CasADi for the Jacobian and the
 Hessian of the Lagrangian of the whole NLP means expanding it to one SX graph of about 10^5
 instructions and differentiating that graph twice: 1.6 s per mesh shape for ``min_time_egress``'s
 final mesh, most of the cost of a solve. The derivatives of one interval are the same function at

@@ -9,7 +9,7 @@ behind the MA27 calling sequence, which IPOPT loads at run time (options ``linea
 factorises about ten times faster than MUMPS on these KKT systems, but it pivots 1x1 in an order
 fixed at the first matrix of a solve, with no threshold test and no 2x2 pivots, so it can report a
 nonsingular matrix singular and lose accuracy where MUMPS does not (a solve that fails on it is
-solved again on MUMPS, :func:`hepsopt.ocp.multiphase.run_ipopt`). A problem's own ``linear_solver``
+solved again on MUMPS, :func:`hepsopt.ocp.ipopt.run_ipopt`). A problem's own ``linear_solver``
 option (``[solver]`` in its TOML) names any solver IPOPT has, and wins over both.
 """
 
@@ -89,7 +89,7 @@ def record(attempts_by_pass: list[list[dict[str, Any]]]) -> dict[str, Any]:
     """What a solve records of its linear solvers: the configured one and why (:func:`reason`), the
     solvers its IPOPT attempts used, how many attempts there were, and each retry (a MUMPS fallback, an
     unscaled or cold restart) with its pass, solver, status, iterations and cause.
-    ``attempts_by_pass``: the attempts (:func:`hepsopt.ocp.multiphase.attempt_record`) of each NLP solve."""
+    ``attempts_by_pass``: the attempts (:func:`hepsopt.ocp.ipopt.attempt_record`) of each NLP solve."""
     attempts = [{"pass": i, **a} for i, lst in enumerate(attempts_by_pass) for a in lst]
     return {"configured": choice(), "why": reason(),
             "used": sorted({str(a["linear_solver"]) for a in attempts}),

@@ -131,7 +131,7 @@ class RefinementPass:
     corners: int = 0
     #: intervals whose polynomials pass a path bound between the NLP's points (:func:`limit_intervals`)
     over_limits: int = 0
-    #: the IPOPT attempts of the pass (:func:`hepsopt.ocp.multiphase.attempt_record`), retries included
+    #: the IPOPT attempts of the pass (:func:`hepsopt.ocp.ipopt.attempt_record`), retries included
     attempts: list[dict] = field(default_factory=list)
 
 

@@ -15,7 +15,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..solution_report import _num
+from ..outdir import json_number
 from .result import SizingResult
 from .sizer import Sizer
 from .spec import SizingSpec
@@ -51,12 +51,13 @@ class DrivetrainComparison:
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready: per topology its status, drivetrain and motor masses, design and diagnosis; the lighter."""
-        rows = {k: {"status": r.status, "drivetrain_mass_kg": _num(r.drivetrain_mass_kg),
-                    "motor_mass_kg": _num(r.motor_mass_kg), "motors": r.motors, "design": r.design,
+        rows = {k: {"status": r.status, "drivetrain_mass_kg": json_number(r.drivetrain_mass_kg),
+                    "motor_mass_kg": json_number(r.motor_mass_kg), "motors": r.motors, "design": r.design,
                     "all_met": bool(r.verification.get("all_met", False)), "diagnosis": r.diagnosis}
                 for k, r in self.results.items()}
         return {"sizing": self.spec.name, "topologies": rows, "lighter": self.lighter,
-                "mass_model": dict(self.spec.mass_model), "break_even_pto_mass_kg": _num(self.break_even_pto_kg())}
+                "mass_model": dict(self.spec.mass_model),
+                "break_even_pto_mass_kg": json_number(self.break_even_pto_kg())}
 
     def format(self) -> str:
         """The comparison as a few lines of text."""

@@ -12,9 +12,8 @@ import casadi as ca
 import numpy as np
 import scipy
 
-from ..outdir import write_text
+from ..outdir import json_number, write_text
 from ..physics import thermal
-from ..solution_report import _num
 from ..vehicle import FIELDS
 from .result import SizingResult
 from .sizer import design_vehicle_toml
@@ -32,17 +31,17 @@ def sizing_dict(res: SizingResult, spec: SizingSpec, model: str) -> dict[str, An
     from .. import __version__
 
     return {
-        "status": res.status, "objective": _num(res.objective), "objective_kind": res.objective_name,
-        "objective_unit": _UNITS[res.objective_name], "motor_mass_kg": _num(res.motor_mass_kg),
-        "drivetrain": res.drivetrain, "drivetrain_mass_kg": _num(res.drivetrain_mass_kg), "motors": res.motors,
+        "status": res.status, "objective": json_number(res.objective), "objective_kind": res.objective_name,
+        "objective_unit": _UNITS[res.objective_name], "motor_mass_kg": json_number(res.motor_mass_kg),
+        "drivetrain": res.drivetrain, "drivetrain_mass_kg": json_number(res.drivetrain_mass_kg), "motors": res.motors,
         "design": {n: {"value": v, "unit": _unit(n), "lower": b.lower, "upper": b.upper,
                        "at_bound": "lower" if abs(v - b.lower) <= 1e-6 * max(abs(b.lower), 1.0) else
                        "upper" if abs(v - b.upper) <= 1e-6 * max(abs(b.upper), 1.0) else ""}
                    for (n, v), b in zip(res.design.items(), spec.design, strict=False)},
-        "requirements": [{k: _num(v) for k, v in r.as_dict().items()} for r in res.requirements],
-        "verification": {k: _num(v) if not isinstance(v, dict) else {kk: _num(vv) for kk, vv in v.items()}
+        "requirements": [{k: json_number(v) for k, v in r.as_dict().items()} for r in res.requirements],
+        "verification": {k: json_number(v) if not isinstance(v, dict) else {kk: json_number(vv) for kk, vv in v.items()}
                          for k, v in res.verification.items()},
-        "grid_check": {k: _num(v) for k, v in res.grid.items()} if res.grid else {},
+        "grid_check": {k: json_number(v) for k, v in res.grid.items()} if res.grid else {},
         "pareto": res.pareto, "diagnosis": res.diagnosis, "timing": res.timing, "iterations": res.iterations,
         "linear_solver": {"codesign": res.solver,
                           "resolves": {name: r.solver for name, r in res.resolves.items()}},
@@ -58,7 +57,7 @@ def write_sizing(res: SizingResult, spec: SizingSpec, model: str, out: Path) -> 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     jpath = out / "sizing.json"
-    write_text(jpath, json.dumps(sizing_dict(res, spec, model), indent=1, default=_num))
+    write_text(jpath, json.dumps(sizing_dict(res, spec, model), indent=1, default=json_number))
     paths.append(jpath)
     if res.vehicle is not None:
         tpath = out / "design.toml"
@@ -107,7 +106,8 @@ def format_summary(res: SizingResult, spec: SizingSpec) -> str:
 def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> list[Path]:
     """The transient scenarios against the sized envelope, the torque-speed plane with every scenario's
     operating points, and the Pareto front (when traced)."""
-    from ..plots import _decorate, _motor_speed, _save, plt
+    from ..egress.plots import motor_speed
+    from ..figures import decorate, plt, save
 
     paths = []
     veh = res.vehicle
@@ -130,10 +130,10 @@ def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> l
         a.set(xlabel="s (m)", ylabel="speed (km/h)", title=f"{name}: {r.final_time_s:.3f} s (re-solved)")
         b.set(xlabel="t (s)", ylabel="motor torque (N*m, solid)", title=f"{name}: motor against the sized envelope")
         c.set_ylabel("shaft power (kW, dashed)")
-        _decorate(a, b, fontsize=7)
+        decorate(a, b, fontsize=7)
         c.legend(fontsize=7, loc="lower right")
     fig.suptitle(f"{spec.name}: the transient requirements at the sized design")
-    paths.append(_save(fig, out / "scenarios.png"))
+    paths.append(save(fig, out / "scenarios.png"))
 
     fig, ax = plt.subplots(figsize=(8, 5))
     w_max = veh.max_speed_rad_s
@@ -151,13 +151,13 @@ def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> l
     ax.axvline(w_max * 60 / (2 * np.pi), color="k", lw=0.8, ls=":", label="max motor speed")
     for name, r in res.resolves.items():
         for ph, o in zip(r.solution.phases, r.outputs, strict=True):
-            ax.plot(_motor_speed(ph.name, o) * 60 / (2 * np.pi), o["T_motor"], lw=2.0, label=f"{name}: {ph.name}")
+            ax.plot(motor_speed(ph.name, o) * 60 / (2 * np.pi), o["T_motor"], lw=2.0, label=f"{name}: {ph.name}")
     for name, (omega, torque) in sizer.operating_points(np.array(list(res.design.values()))).items():
         ax.plot([omega * 60 / (2 * np.pi)], [torque], "o", ms=7, label=name)
     ax.set(xlabel="motor speed (rpm)", ylabel="motor torque (N*m)", title=f"{spec.name}: torque-speed plane",
            ylim=(0, 1.15 * t_max))
-    _decorate(ax, fontsize=7)
-    paths.append(_save(fig, out / "torque_speed.png"))
+    decorate(ax, fontsize=7)
+    paths.append(save(fig, out / "torque_speed.png"))
 
     if res.pareto:
         fig, ax = plt.subplots(figsize=(6.5, 4.5))
@@ -166,7 +166,7 @@ def plot_sizing(res: SizingResult, spec: SizingSpec, sizer: Any, out: Path) -> l
         ax.set(xlabel=f"{spec.pareto_requirement} time (s)", ylabel="motor mass (kg)",
                title=f"{spec.name}: Pareto front (epsilon-constraint)")
         ax.grid(alpha=0.3)
-        paths.append(_save(fig, out / "pareto.png"))
+        paths.append(save(fig, out / "pareto.png"))
     return paths
 
 

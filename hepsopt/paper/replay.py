@@ -13,12 +13,12 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
-from . import phases
-from .physics import validity
-from .physics.model_vehicle import effective_vehicle
-from .physics.options import ModelOptions
-from .simulate import ControlLaw, Trajectory, parameter_vector, phase_functions, simulate
-from .vehicle import Vehicle
+from .. import phases
+from ..physics import validity
+from ..physics.model_vehicle import effective_vehicle
+from ..physics.options import ModelOptions
+from ..simulate import ControlLaw, Trajectory, parameter_vector, phase_functions, simulate
+from ..vehicle import Vehicle
 
 KMH = 1.0 / 3.6
 MASSES_KG = (665.0, 730.0, 795.0, 860.0)  # 25, 50, 75, 100 % load
@@ -165,7 +165,7 @@ def transition_law(vehicle: Vehicle, options: ModelOptions, angle_rad: float) ->
     toe, so the propeller must push the vehicle onto its wheels."""
     if options.propeller_thrust != "open_water":
         return None
-    from .egress import phases as egress_phases
+    from ..egress import phases as egress_phases
 
     problem = {"slipway_angle_rad": angle_rad, "start_distance_m": 0.0, "end_distance_m": TRANSITION_END_M,
                "start_speed_m_s": TRANSITION_U0_M_S, "max_time_s": 60.0, "generator_output_W": 0.0}

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .outdir import write_text
+from ..outdir import write_text
 
 #: the figures of a run, in the order they are shown (others in the folder follow, by name)
 _FIGURE_ORDER = ("motion", "motor_envelope", "traction", "draft_buoyancy", "resistance", "scenarios", "torque_speed",
@@ -155,7 +155,7 @@ def validity_list(entries: list[dict[str, Any]]) -> str:
 
 def vehicle_changes(sections: dict[str, dict[str, Any]]) -> str:
     """The vehicle parameters that differ from the packaged vehicle's."""
-    from .vehicle import load_vehicle
+    from ..vehicle import load_vehicle
 
     packaged = load_vehicle().as_sections()
     rows = []
@@ -187,7 +187,7 @@ def versions() -> dict[str, str]:
     import numpy
     import scipy
 
-    from . import __version__
+    from .. import __version__
 
     return {"hepsopt": __version__, "casadi": casadi.__version__, "numpy": numpy.__version__,
             "scipy": scipy.__version__, "python": platform.python_version()}
@@ -335,7 +335,7 @@ def size_report(out: Path, summary: str = "", argv: list[str] | None = None) -> 
         sections.append(("Verification (re-solves and simulations at the sized design)",
                          table(["check", "quantity", "value"], ver)))
     if (out / "design.toml").exists():
-        from .vehicle import load_vehicle
+        from ..vehicle import load_vehicle
 
         sections.append(("Vehicle: what the sized design changes in the packaged one",
                          vehicle_changes(load_vehicle(out / "design.toml").as_sections())))

@@ -2,9 +2,9 @@
 
 Importing matplotlib and drawing ``solve``'s five figures takes about 1.5 s on one core, as long as
 the solve itself. :class:`FigurePool` forks a child when it opens (POSIX only), before the solve;
-the child imports :mod:`hepsopt.plots` on the second core while the parent solves, then waits. When
+the child imports :mod:`hepsopt.egress.plots` on the second core while the parent solves, then waits. When
 the solution is there, :meth:`FigurePool.draw` sends it the outputs; the child forks a sibling that
-already has matplotlib loaded, and the two draw their share of :data:`hepsopt.plots.SOLUTION_FIGURES`
+already has matplotlib loaded, and the two draw their share of :data:`hepsopt.egress.plots.SOLUTION_FIGURES`
 in parallel. The figures are the same files the serial path writes. Where ``fork`` is missing, or a
 child fails, the parent draws them itself; closing the pool (also on an error or Ctrl-C) ends the
 children. :meth:`FigurePool.submit` hands the job over as soon as the outputs exist (``solve`` does so
@@ -25,7 +25,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
-#: the figures of :data:`hepsopt.plots.SOLUTION_FIGURES` each of the two drawing processes takes (by
+#: the figures of :data:`hepsopt.egress.plots.SOLUTION_FIGURES` each of the two drawing processes takes (by
 #: measured drawing time, about equal halves)
 SHARES = ((1, 0), (2, 3, 4))
 
@@ -64,7 +64,7 @@ def _read_exactly(fd: int, size: int, deadline: float | None) -> bytes | None:
 
 def _draw(job: dict[str, Any], share: tuple[int, ...]) -> list[tuple[int, str]]:
     """Draw the figures ``share``: (figure index, path) of each file written."""
-    from .plots import plot_solution
+    from ..egress.plots import plot_solution
 
     return [(i, str(p)) for i in share
             for p in plot_solution(job["outputs"], job["phases"], Path(job["out"]), job["title"], figures=[i])]
@@ -75,9 +75,10 @@ def _child(jobs: int, results: int) -> None:
     draw the other; report every path (or the first error) to the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what an interrupt ends
     try:
-        from . import plots
+        from .. import figures
+        from ..egress import plots  # noqa: F401 (loaded here while the parent solves)
 
-        plots.warm_up()  # fonts and the renderer loaded while the parent still solves
+        figures.warm_up()  # fonts and the renderer loaded while the parent still solves
         job = _receive(jobs)
         if job is None:
             return
@@ -107,7 +108,7 @@ def _child(jobs: int, results: int) -> None:
 
 
 class FigurePool:
-    """Draws :func:`hepsopt.plots.plot_solution`'s figures in two processes forked before the solve.
+    """Draws :func:`hepsopt.egress.plots.plot_solution`'s figures in two processes forked before the solve.
 
     Use as a context manager around the solve: ``with FigurePool() as pool: ...; pool.draw(...)``.
     ``parallel=False``, no ``os.fork``, one core, or other threads running in this process (a fork
@@ -166,7 +167,7 @@ class FigurePool:
             self.close()
             if reply is not None and "paths" in reply:
                 return [Path(p) for _, p in sorted(reply["paths"])]
-        from .plots import plot_solution
+        from ..egress.plots import plot_solution
 
         return plot_solution(job["outputs"], job["phases"], Path(job["out"]), job["title"])
 

@@ -6,9 +6,9 @@ import csv
 import math
 from pathlib import Path
 
-from .outdir import open_text, write_text
-from .paper import ReplayResult, reported_numbers, summary
-from .simulate import Trajectory
+from ..outdir import open_text, write_text
+from ..simulate import Trajectory
+from .replay import ReplayResult, reported_numbers, summary
 
 
 def write_trajectories_csv(trajectories: dict[str, Trajectory], path: Path) -> Path:
@@ -33,7 +33,7 @@ def _fmt(x: float) -> str:
 
 def validity_lines(entries: list[dict]) -> list[str]:
     """A Markdown table of validity entries (or the sentence that there are none)."""
-    from .physics.validity import where_text
+    from ..physics.validity import where_text
 
     if not entries:
         return ["Every empirical model stayed inside its range of validity."]

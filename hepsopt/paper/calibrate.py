@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
-from . import paper
-from .outdir import write_text
-from .physics.options import CONSISTENT, PAPER, ModelOptions
-from .vehicle import Vehicle, vehicle_to_toml
+from ..outdir import write_text
+from ..physics.options import CONSISTENT, PAPER, ModelOptions
+from ..vehicle import Vehicle, vehicle_to_toml
+from . import replay
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class CalibrationGroup:
     name: str
     parameters: tuple[str, ...]
     bounds: tuple[tuple[float, float], ...]
-    run: Callable[[Vehicle, ModelOptions], paper.ReplayResult]
+    run: Callable[[Vehicle, ModelOptions], replay.ReplayResult]
     targets: tuple[str, ...]
     excluded: tuple[tuple[str, str], ...] = ()
     weights: tuple[tuple[str, float], ...] = ()
@@ -56,7 +56,7 @@ class CalibrationGroup:
 
 
 def _transition_targets() -> tuple[str, ...]:
-    return tuple(q for q in paper.reported_numbers() if q.split(".")[0] in paper.TABLES)
+    return tuple(q for q in replay.reported_numbers() if q.split(".")[0] in replay.TABLES)
 
 
 GROUPS: tuple[CalibrationGroup, ...] = (
@@ -64,7 +64,7 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         "transition", ("driveline_efficiency", "paper_toe_draft_m", "paper_toe_draft_mass_exponent",
                        "paper_toe_draft_angle_exponent", "paper_inertia_factor"),
         ((0.8, 1.0), (0.3, 1.0), (-1.0, 1.5), (-0.5, 2.0), (0.9, 1.3)),
-        lambda v, o: paper.replay_transition(v, o, rtol=1e-8), _transition_targets(),
+        lambda v, o: replay.replay_transition(v, o, rtol=1e-8), _transition_targets(),
         (("transition.t_end.m860.theta20", "the 6.4 s claim: even a constant 0.5 m/s crosses 2.391 m in 4.8 s"),),
         # weights ~ 1 / tolerance: Table 2 within 10 % a cell, Table 6 within 6 %, Tables 3-5 within 3 %
         (("table2", 1.10), ("table6", 1.67), ("table3", 3.33), ("table4", 3.33), ("table5", 3.33)),
@@ -77,17 +77,17 @@ GROUPS: tuple[CalibrationGroup, ...] = (
     CalibrationGroup(
         "land", ("peak_power_kw", "max_torque_nm", "rolling_coefficient", "drag_area_m2"),
         ((7.5, 15.0), (30.0, 120.0), (0.008, 0.04), (0.8, 2.5)),
-        lambda v, o: paper.replay_land(v, o),
-        tuple(f"land.{q}.{paper._mkey(m)}" for q in ("t_0_60", "t_0_15") for m in paper.MASSES_KG)
+        lambda v, o: replay.replay_land(v, o),
+        tuple(f"land.{q}.{replay._mkey(m)}" for q in ("t_0_60", "t_0_15") for m in replay.MASSES_KG)
         + ("land.a_peak.m860", "land.a_peak.m665", "land.v_top.m860", "land.d_0_60.m860"),
         (("land.d_0_60.m665", "'nearly 400 m' at 25 % load contradicts a shorter time at an equal top speed"),),
     ),
     CalibrationGroup(
         "water", ("paper_water_thrust_factor", "propeller_gear_ratio"),
         ((0.02, 2.0), (0.3, 10.0)),
-        lambda v, o: paper.replay_water(v, o),
-        tuple(f"water.v_top.{paper._mkey(m)}" for m in paper.MASSES_KG)
-        + tuple(f"water.t_top.{paper._mkey(m)}" for m in paper.MASSES_KG)
+        lambda v, o: replay.replay_water(v, o),
+        tuple(f"water.v_top.{replay._mkey(m)}" for m in replay.MASSES_KG)
+        + tuple(f"water.t_top.{replay._mkey(m)}" for m in replay.MASSES_KG)
         + ("water.t_0_6.m860", "water.t_0_6.m665"),
         (("water.d_top.m860", "43 m in 11 s needs more than the 26.6 m possible at <= 8.7 km/h"),),
         (("water.v_top", 10.0),),
@@ -96,7 +96,7 @@ GROUPS: tuple[CalibrationGroup, ...] = (
         # the consistent model's water resistance: the bluff drag that gives the paper's 8.7 km/h at full load
         # on the motor's rated (continuous) power; the peak power then gives the top speed the replay reports
         "water_bluff", ("bluff_drag_coefficient",), ((0.05, 3.0),),
-        lambda v, o: paper.replay_water(v.replace(peak_power_kw=v.rated_power_kw), o, masses=(860.0,)),
+        lambda v, o: replay.replay_water(v.replace(peak_power_kw=v.rated_power_kw), o, masses=(860.0,)),
         ("water.v_top.m860",), options=CONSISTENT, family="water",
     ),
 )
@@ -141,7 +141,7 @@ def fit_group(group: CalibrationGroup, vehicle: Vehicle, options: ModelOptions =
               reference: dict[str, float] | None = None, verbose: bool = False) -> tuple[Vehicle, GroupFit]:
     """Least-squares fit of one group, starting from the vehicle's current values (clipped to bounds)."""
     if reference is None:
-        reference = {q: val for q, (_, val, _) in paper.reported_numbers().items()}
+        reference = {q: val for q, (_, val, _) in replay.reported_numbers().items()}
     lo = np.array([b[0] for b in group.bounds])
     hi = np.array([b[1] for b in group.bounds])
     x0 = np.clip([float(getattr(vehicle, n)) for n in group.parameters], lo + 1e-9, hi - 1e-9)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import platform
 from pathlib import Path
 from typing import Any
@@ -13,16 +12,10 @@ import casadi as ca
 import numpy as np
 import scipy
 
-from .egress import SolveResult
-from .outdir import open_text, write_text
-from .problems import Problem
-from .vehicle import Vehicle
-
-
-def _num(x: Any) -> Any:
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else None
-    return x
+from ..outdir import json_number, open_text, write_text
+from ..problems import Problem
+from ..vehicle import Vehicle
+from .result import SolveResult
 
 
 def peak_metrics(outputs: list[dict[str, np.ndarray]]) -> dict[str, float | None]:
@@ -75,9 +68,9 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "peak_shaft_power_W": s["peak_shaft_power_W"], "peak_traction_use": s["peak_traction_use"],
         "winding_temperature_max": s["winding_temperature_max"], "battery": res.battery,
         **{k: s[k] for k in ("prop_motor_winding_temperature_max",) if k in s},
-        "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": _num(res.envelope_time_s),
+        "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": json_number(res.envelope_time_s),
         "phases": phases,
-        "verification": {k: _num(v) for k, v in res.verification.items()},
+        "verification": {k: json_number(v) for k, v in res.verification.items()},
         "validity": res.validity,
         "limits_exceeded": res.limits_exceeded,
         "collocation_error": res.collocation_error,
@@ -97,7 +90,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
 
 
 def _version() -> str:
-    from . import __version__
+    from .. import __version__
     return __version__
 
 
@@ -106,7 +99,7 @@ def write_solution(res: SolveResult, problem: Problem, vehicle: Vehicle, model: 
     out.mkdir(parents=True, exist_ok=True)
     data = solution_dict(res, problem, vehicle, model)
     jpath = out / "solution.json"
-    write_text(jpath, json.dumps(data, indent=1, default=_num))
+    write_text(jpath, json.dumps(data, indent=1, default=json_number))
     cpath = out / "trajectory.csv"
     names = sorted(set().union(*(o.keys() for o in res.outputs)) - {"t", "s", "v", "E_batt"})
     with open_text(cpath, newline="") as fh:

@@ -12,9 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from .doe import METRICS, SUCCESS, Store, group_bins
-from .errors import InputError
-from .outdir import open_text, prepare_output_dir, save_figure, write_text
+from ..errors import InputError
+from ..outdir import open_text, prepare_output_dir, write_text
+from .boundary import group_bins
+from .point import METRICS, SUCCESS
+from .store import Store
 
 #: the maps drawn over angle x friction: metric, colour-bar label, factor to the plotted unit
 MAPS = (("final_time_s", "minimum egress time (s)", 1.0), ("energy_J", "battery energy (kJ)", 1e-3))
@@ -106,10 +108,7 @@ _LINE_METRICS = (("final_time_s", "egress time", 1.0, "s"), ("energy_J", "batter
 def plot_lines(factor: str, rows: list[dict[str, Any]], out: Path) -> list[Path]:
     """A one-factor sweep: each metric against the factor (``line_METRIC.png``), the points without a
     solution marked x on the axis (infeasible, failed or timed out)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..figures import plt, save
 
     paths = []
     ordered = sorted(rows, key=lambda r: float(r[factor]))
@@ -128,10 +127,7 @@ def plot_lines(factor: str, rows: list[dict[str, Any]], out: Path) -> list[Path]
         ax.set(xlabel=factor, ylabel=f"{label} ({unit})", title=f"{label} over {factor}")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        fig.tight_layout()
-        path = save_figure(fig, out / f"line_{metric}.png")
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / f"line_{metric}.png"))
     return paths
 
 
@@ -149,11 +145,9 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
         return plot_lines(factors[0], rows, out)
     if "slipway_angle_deg" not in factors or "friction" not in factors or not rows:
         return []
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.colors import ListedColormap
+
+    from ..figures import plt, save
 
     others = [f for f in factors if f not in ("slipway_angle_deg", "friction")]
     if len(others) > 1:
@@ -220,9 +214,7 @@ def plot_maps(meta: dict[str, Any], rows: list[dict[str, Any]], boundary: list[d
         key = ("grey cells with x: computed, no solution; white: not computed" if gridded
                else "each dot a sample, x: no solution")
         fig.suptitle(f"{title}: {label}" + ("; " if n > 1 else "\n") + key, fontsize=9)
-        path = save_figure(fig, out / f"map_{metric}.png")
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / f"map_{metric}.png", layout=False))
     return paths
 
 
@@ -257,7 +249,7 @@ def _solver_line(rows: list[dict[str, Any]]) -> str:
 
 def _validity_lines(rows: list[dict[str, Any]], factors: list[str]) -> list[str]:
     """Per model quantity that left its range: the points where it did and the worst of them."""
-    from .physics.validity import excess, where_text
+    from ..physics.validity import excess, where_text
 
     seen: dict[tuple[str, str], list[tuple[dict[str, Any], dict[str, Any]]]] = {}
     for r in rows:

@@ -1,142 +1,12 @@
-"""Matplotlib figures laid out like the paper's (km/h and kW at this edge only)."""
+"""The figures of an optimal egress: motion, the motor's envelope, traction, draft and buoyancy, resistances."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .outdir import save_figure
-from .paper import ANGLES_DEG, ReplayResult, _mkey, _tkey  # noqa: E402
-
-_LOAD = {665.0: "25 %", 730.0: "50 %", 795.0: "75 %", 860.0: "100 %"}
-
-
-def _save(fig: plt.Figure, path: Path, layout: bool = True) -> Path:
-    if layout:
-        fig.tight_layout()
-    try:
-        save_figure(fig, path)
-    finally:
-        plt.close(fig)
-    return path
-
-
-def warm_up() -> None:
-    """Draw a small figure with every font size the solution figures use into memory: the first figure
-    a process draws otherwise pays for loading the fonts and the renderer (about 0.1 s)."""
-    import io
-
-    fig, ax = plt.subplots(figsize=(3, 2))
-    ax.plot([0.0, 1.0], [0.0, 1.0], label="warm-up")
-    ax.set(xlabel="t (s)", ylabel="speed (km/h)", title="warm-up")
-    ax.legend(fontsize=7)
-    fig.suptitle("warm-up")
-    ax.text(0.5, 0.5, "8", fontsize=8)
-    fig.savefig(io.BytesIO(), format="png", dpi=110)
-    plt.close(fig)
-
-
-def _decorate(*axes: plt.Axes, fontsize: int = 8, ncol: int = 1, loc: str = "best") -> None:
-    """Light grid and a legend on each axis."""
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=fontsize, ncol=ncol, loc=loc)
-
-
-def _mass_label(m: float) -> str:
-    return f"{int(m)} kg ({_LOAD.get(m, '')} load)"
-
-
-def plot_land(res: ReplayResult, out: Path) -> list[Path]:
-    """Figs 9 (speed and distance against time) and 10 (acceleration against time)."""
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    fig2, b = plt.subplots(figsize=(6, 4.2))
-    for m in res.masses:
-        tr = res.trajectories.get(f"land.{_mkey(m)}")
-        if tr is None:
-            continue
-        a1.plot(tr.t, tr.v * 3.6, label=_mass_label(m))
-        a2.plot(tr.t, tr.s, label=_mass_label(m))
-        b.plot(tr.t, tr.outputs["accel"], label=_mass_label(m))
-    a1.axhline(60, color="grey", ls=":", lw=1)
-    a1.set(xlabel="time (s)", ylabel="speed (km/h)", title="Fig 9: speed on a level road")
-    a2.set(xlabel="time (s)", ylabel="distance (m)", title="Fig 9: distance")
-    b.set(xlabel="time (s)", ylabel="acceleration (m/s²)", title="Fig 10: acceleration")
-    _decorate(a1, a2, b)
-    return [_save(fig, out / "fig09_land_speed_distance.png"), _save(fig2, out / "fig10_land_acceleration.png")]
-
-
-def plot_gradeability(res: ReplayResult, out: Path) -> list[Path]:
-    """Fig 11: largest grade (%) against speed at four loads."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.4))
-    for m in res.masses:
-        curve = res.curves.get(f"gradeability.{_mkey(m)}")
-        if curve is not None:
-            ax.plot(curve[0], curve[1], label=_mass_label(m))
-    ax.set(xlabel="speed (km/h)", ylabel="gradeability (%)", title="Fig 11: gradeability on land")
-    ax.set_ylim(0, 120)
-    _decorate(ax)
-    return [_save(fig, out / "fig11_gradeability.png")]
-
-
-def plot_water(res: ReplayResult, out: Path) -> list[Path]:
-    """Fig 12: speed and distance against time in still water at four loads."""
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    for m in res.masses:
-        tr = res.trajectories.get(f"water.{_mkey(m)}")
-        if tr is None:
-            continue
-        keep = tr.t <= 30.0
-        a1.plot(tr.t[keep], tr.v[keep] * 3.6, label=_mass_label(m))
-        a2.plot(tr.t[keep], tr.s[keep], label=_mass_label(m))
-    a1.set(xlabel="time (s)", ylabel="speed (km/h)", title="Fig 12: speed in water")
-    a2.set(xlabel="time (s)", ylabel="distance (m)", title="Fig 12: distance in water")
-    _decorate(a1, a2)
-    return [_save(fig, out / "fig12_water_speed_distance.png")]
-
-
-def _transition_grid(res: ReplayResult, out: Path, fname: str, title: str, ylabel: str,
-                     series: list[tuple[str, float, str]]) -> Path:
-    n = len(res.masses)
-    rows, cols = (2, 2) if n == 4 else (1, n)
-    fig, axes = plt.subplots(rows, cols, figsize=(11, 7.5) if n == 4 else (5.5 * n, 4.2), sharex=True, squeeze=False)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for ax, m in zip(axes.ravel(), res.masses, strict=True):
-        for j, th in enumerate(ANGLES_DEG):
-            tr = res.trajectories.get(f"transition.{_mkey(m)}.{_tkey(th)}")
-            if tr is None:
-                continue
-            for name, scale, style in series:
-                y = tr.states.get(name, tr.outputs.get(name))
-                label = f"θ = {int(th)}°" + (f" {name}" if len(series) > 1 else "")
-                ax.plot(tr.s, y * scale, style, color=colors[j], label=label)
-        ax.set_title(_mass_label(m), fontsize=10)
-        ax.set(xlabel="distance s (m)", ylabel=ylabel)
-        _decorate(ax, fontsize=7, ncol=2 if len(series) > 1 else 1)
-    fig.suptitle(title)
-    return _save(fig, out / fname)
-
-
-def plot_transition(res: ReplayResult, out: Path) -> list[Path]:
-    """Figs 13-16 against distance s: draft, speed, F_c and R, required power."""
-    return [
-        _transition_grid(res, out, "fig13_draft.png", "Fig 13: draft d(s)", "draft (m)", [("draft", 1.0, "-")]),
-        _transition_grid(res, out, "fig14_speed.png", "Fig 14: speed u(s)", "u (m/s)", [("v", 1.0, "-")]),
-        _transition_grid(res, out, "fig15_resistance.png", "Fig 15: F_c (solid) and R (dashed)", "force (N)",
-                         [("F_c", 1.0, "-"), ("R", 1.0, "--")]),
-        _transition_grid(res, out, "fig16_power.png", "Fig 16: required power P_req(s)", "P_req (kW)",
-                         [("P_req", 1e-3, "-")]),
-    ]
-
-
-PLOTTERS = {"land": plot_land, "gradeability": plot_gradeability, "water": plot_water,
-            "transition": plot_transition}
-
+from ..figures import decorate, plt, save
 
 # --- optimal solutions --------------------------------------------------------------------------
 _PHASE_COLOURS = {"water": "tab:blue", "transition": "tab:orange", "land": "tab:green"}
@@ -147,7 +17,7 @@ def _each(outputs: list[dict], phase_names: tuple[str, ...]):  # noqa: ANN202
         yield name, o, _PHASE_COLOURS.get(name, "k")
 
 
-def _motor_speed(phase: str, o: dict) -> np.ndarray:
+def motor_speed(phase: str, o: dict) -> np.ndarray:
     """The motor speed (rad/s) of a phase: ``omega_motor`` (the one shaft's; with the paper's drivetrain the
     propeller's path in the water, the wheels' ashore)."""
     if "omega_motor" in o:
@@ -160,7 +30,7 @@ def motor_envelope(outputs: list[dict], phase_names: tuple[str, ...]) -> tuple[n
     reaches (the propeller's in the water, the wheels' on land) and 15 % beyond."""
     t_max = max(float(np.max(o["T_max"])) for o in outputs)  # the envelope's flat part
     p_max = float(outputs[0]["P_max"][0])
-    w_top = max(float(np.max(_motor_speed(name, o))) for name, o, _ in _each(outputs, phase_names))
+    w_top = max(float(np.max(motor_speed(name, o))) for name, o, _ in _each(outputs, phase_names))
     w = np.linspace(1.0, w_top * 1.15 + 50.0, 300)
     return w * 60 / (2 * np.pi), np.minimum(t_max, p_max / w)
 
@@ -174,7 +44,7 @@ def _finish(fig: plt.Figure, path: Path, suptitle: str | None, **margins: float)
     if suptitle:
         fig.suptitle(suptitle)
     fig.subplots_adjust(**margins)
-    return [_save(fig, path, layout=False)]
+    return [save(fig, path, layout=False)]
 
 
 def _solution_motion(outputs: list[dict], phase_names: tuple[str, ...], out: Path, title: str) -> list[Path]:
@@ -209,14 +79,14 @@ def _solution_motor(outputs: list[dict], phase_names: tuple[str, ...], out: Path
         a1.plot(o["t"], o["T_max"], color="k", lw=0.8)
         a2.plot(o["t"], o["P_shaft"] / 1e3, color=c, label=name)
         a2.plot(o["t"], o["P_max"] / 1e3, color="k", lw=0.8)
-        rpm, torque = _broken_at_jumps(_motor_speed(name, o) * 60 / (2 * np.pi), np.asarray(o["T_motor"], float))
+        rpm, torque = _broken_at_jumps(motor_speed(name, o) * 60 / (2 * np.pi), np.asarray(o["T_motor"], float))
         a3.plot(rpm, torque, color=c, lw=2.2, label=name, zorder=3)
     rpm, torque = motor_envelope(outputs, phase_names)
     a3.plot(rpm, torque, color="0.35", ls="--", lw=1.0, label="envelope min(T_max, P_max/w)", zorder=2)
     a1.set(xlabel="t (s)", ylabel="motor torque (N*m)", title="torque split (black: T_max)")
     a2.set(xlabel="t (s)", ylabel="shaft power (kW)", title="power (black: P_max)")
     a3.set(xlabel="motor speed (rpm)", ylabel="total motor torque (N*m)", title="torque-speed plane")
-    _decorate(a1, a2, a3, fontsize=7, loc="best")
+    decorate(a1, a2, a3, fontsize=7, loc="best")
     return _finish(fig, out / "motor_envelope.png", f"{title}: motor against its envelope", **_ROW_OF_THREE)
 
 
@@ -229,7 +99,7 @@ def _solution_traction(outputs: list[dict], phase_names: tuple[str, ...], out: P
         if name != "land":
             ax.plot(o["s"], o["thrust_net"], color=c, ls=":", label=f"{name}: net thrust")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: wheel force against the traction limit")
-    _decorate(ax, fontsize=7, loc="best")
+    decorate(ax, fontsize=7, loc="best")
     return _finish(fig, out / "traction.png", None, left=0.12, right=0.98, bottom=0.11, top=0.92)
 
 
@@ -248,7 +118,7 @@ def _solution_draft(outputs: list[dict], phase_names: tuple[str, ...], out: Path
     a1.set(xlabel="s (m)", ylabel="m", title="stern draft (level afloat, trimming, on the wedge)")
     a2.set(xlabel="s (m)", ylabel="share of open-water thrust", title="propeller immersion", ylim=(-0.02, 1.05))
     a3.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
-    _decorate(a1, a2, a3, fontsize=7, loc="best")
+    decorate(a1, a2, a3, fontsize=7, loc="best")
     suptitle = f"{title}: the hull leaving the water (s = 0: the toe, where the rear wheels touch)"
     return _finish(fig, out / "draft_buoyancy.png", suptitle, **_ROW_OF_THREE)
 
@@ -264,7 +134,7 @@ def _solution_resistance(outputs: list[dict], phase_names: tuple[str, ...], out:
                 lw = 2.0 if comp.startswith("F") else 1.0
                 ax.plot(o["s"], o[comp], color=c, ls=ls, lw=lw, label=f"{name}: {comp}")
     ax.set(xlabel="s (m)", ylabel="force (N)", title=f"{title}: resistance components (thin: hydrodynamic)")
-    _decorate(ax, fontsize=7, ncol=2, loc="best")
+    decorate(ax, fontsize=7, ncol=2, loc="best")
     return _finish(fig, out / "resistance.png", None, left=0.1, right=0.98, bottom=0.11, top=0.93)
 
 
