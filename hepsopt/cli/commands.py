@@ -243,6 +243,23 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_hull(args: argparse.Namespace) -> int:
+    """``hull``: a hull mesh's hydrostatics against the vehicle's coefficient model, and its hull fields."""
+    from ..hull import analyse_hull
+    from ..hull.report import format_summary, plot_hull, write_hull
+    from ..vehicle import load_vehicle
+
+    _note_vehicle(args.vehicle)
+    vehicle = load_vehicle(args.vehicle, _parse_sets(args.set) if args.set else None)
+    analysis = analyse_hull(args.mesh, vehicle, scale=args.scale)
+    name = Path(args.mesh).stem if args.mesh else "paper_hull"
+    out = _out_dir(args, "hull", name)
+    print(format_summary(analysis))
+    paths = write_hull(analysis, out) + plot_hull(analysis, out)
+    print(f"wrote {out}/" + ", ".join(p.name for p in paths))
+    return 0
+
+
 def cmd_list(args: argparse.Namespace) -> int:
     from ..physics.options import CHOICES, FREE, PRESETS
     from ..vehicle import SCHEMA, load_vehicle

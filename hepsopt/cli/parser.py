@@ -11,7 +11,16 @@ from __future__ import annotations
 import argparse
 
 from .. import __version__
-from .commands import cmd_calibrate, cmd_doe, cmd_doe_report, cmd_list, cmd_mission, cmd_replay, cmd_solve
+from .commands import (
+    cmd_calibrate,
+    cmd_doe,
+    cmd_doe_report,
+    cmd_hull,
+    cmd_list,
+    cmd_mission,
+    cmd_replay,
+    cmd_solve,
+)
 from .size import cmd_size
 
 
@@ -115,6 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", action="store_true")
     common(p, "the calibrated vehicle TOML to write, a file (default results/calibrate/paper_vehicle.toml)")
     p.set_defaults(func=cmd_calibrate)
+
+    p = sub.add_parser("hull", help="a hull mesh's exact hydrostatics against the coefficient model, and its hull "
+                       "fields")
+    p.add_argument("mesh", nargs="?", help="STL, OBJ or PLY in the vehicle frame (default: the shipped paper hull)")
+    p.add_argument("--scale", type=float, default=1.0, help="multiply the mesh's coordinates to metres (0.001 for mm)")
+    common(p, "output folder (default results/hull/<mesh>)")
+    p.set_defaults(func=cmd_hull)
 
     p = sub.add_parser("list", help="vehicle parameters and model options")
     p.set_defaults(func=cmd_list)
