@@ -20,10 +20,11 @@ def tf(vehicle, opts, s=0.3, v=1.5, force=2000.0, theta=TH):
 def test_every_option_has_a_paper_and_a_consistent_choice():
     for name, (allowed, doc) in CHOICES.items():
         assert getattr(CONSISTENT, name) in allowed and getattr(PAPER, name) in allowed and doc
-    # eq23_angle and wetted_surface_beam are printed-only errata; holtrop_version is a documented choice, and
-    # egress_battery a choice of what an egress counts (the bus in both presets; a problem asks for the pack)
+    # eq23_angle and wetted_surface_beam are printed-only errata; holtrop_version is a documented choice,
+    # egress_battery a choice of what an egress counts (the bus in both presets; a problem asks for the pack), and
+    # slip_switch a choice of formulation (the mesh break in both presets; free on request)
     assert {n for n in CHOICES if getattr(PAPER, n) != getattr(CONSISTENT, n)} >= set(CHOICES) - {
-        "eq23_angle", "wetted_surface_beam", "holtrop_version", "egress_battery"}
+        "eq23_angle", "wetted_surface_beam", "holtrop_version", "egress_battery", "slip_switch"}
     with pytest.raises(InputError, match="allowed printed, theta"):
         ModelOptions(eq23_angle="twenty")
 

@@ -240,3 +240,20 @@ def test_an_install_without_a_c_compiler_says_so_once(tmp_path):
     notes = [[line for line in r.stderr.splitlines() if line.startswith("hepsopt: note:")] for r in runs]
     assert len(notes[0]) == 1 and notes[1] == []
     assert "no C compiler" in notes[0][0] and "MUMPS" in notes[0][0] and "kernel cache is off" in notes[0][0]
+
+
+def test_a_zombie_compiler_counts_as_gone():
+    """A killed compiler whose parent has not reaped it yet is a zombie: ``kill(pid, 0)`` still succeeds, so its
+    work folder would be kept until it is reaped (seen on a loaded machine as a killed build's folder left behind)."""
+    pid = os.fork()
+    if pid == 0:
+        os._exit(0)
+    try:
+        deadline = time.monotonic() + 10
+        while compiled._alive(pid) and time.monotonic() < deadline:
+            time.sleep(0.01)  # until the child has ended: a zombie, unreaped
+        assert not compiled._alive(pid)
+        os.kill(pid, 0)  # the zombie is still there for kill(): the check that _alive adds is what tells
+    finally:
+        os.waitpid(pid, 0)
+    assert compiled._alive(os.getpid())

@@ -114,7 +114,8 @@ def test_a_first_mesh_that_resolves_the_slip_jump_closes_the_gap(reference, tmp_
     """From a first mesh of [40, 6] intervals and with ``corner_resolution`` (the intervals where a limit or a
     control bound starts or stops binding halved down to 0.5 % of the phase) the optimiser still sits 1.0e-3
     above the pointwise optimum (measured), never below it: the jump stays where the first mesh put it, at the
-    envelope law's jump, and no refinement moves a boundary (a free switching time, a phase of its own, would)."""
+    envelope law's jump, and no refinement moves a boundary (a free switching time, a phase of its own, does: the
+    last test)."""
     text = (Path(__file__).parents[1] / "problems" / "paper_transition.toml").read_text()
     assert "max_intervals = 80" in text and "intervals = [10, 4]" in text
     path = tmp_path / "corners.toml"
@@ -126,3 +127,19 @@ def test_a_first_mesh_that_resolves_the_slip_jump_closes_the_gap(reference, tmp_
     assert res.verification["max_rel_error"] < 1e-4
     assert res.final_time_s >= reference * (1 - 2e-6)
     assert res.final_time_s <= reference * (1 + 1.5e-3)
+
+
+@pytest.mark.slow
+def test_a_free_slip_switch_closes_the_gap(reference):
+    """``slip_switch = free``: the transition split at each jump of the envelope law's slip into phases whose
+    boundaries the optimiser places. The optimum comes within 1.7e-5 of the pointwise optimum (measured; the pinned
+    switch's 1.1e-3, above), never below it, verified by simulation; the switch moves from the envelope law's jump
+    (0.377 m up the ramp) to 0.342 m."""
+    problem = load_problem("paper_transition")
+    solver = EgressSolver(problem, problem.options().replace(slip_switch="free"))
+    res = solver.solve(problem.vehicle())
+    assert res.final_time_s >= reference * (1 - 2e-6)
+    assert res.final_time_s <= reference * (1 + 5e-5)
+    assert res.verification["max_rel_error"] < 1e-5
+    split = res.extras["split"]
+    assert split["switch_s_m"][0] < split["envelope_jump_s_m"][0]

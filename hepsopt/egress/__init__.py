@@ -3,8 +3,10 @@ diagnosis) and what a solve returns.
 
 Modules, each importing only those above it: :mod:`~hepsopt.egress.phases` (the water approach, the slipway
 transition and the ramp climb as OCP phases), :mod:`~hepsopt.egress.result` (the result and its helpers),
-:mod:`~hepsopt.egress.envelope` and :mod:`~hepsopt.egress.verify` (the envelope law's and the verification's parts
-of the solver), :mod:`~hepsopt.egress.solver` (:class:`EgressSolver`).
+:mod:`~hepsopt.egress.formulation`, :mod:`~hepsopt.egress.envelope`, :mod:`~hepsopt.egress.verify` and
+:mod:`~hepsopt.egress.split` (the solver's parts: the OCP, the envelope law, the verification, the slip switch as a
+free phase boundary), :mod:`~hepsopt.egress.solver` (:class:`EgressSolver`), :mod:`~hepsopt.egress.report` and
+:mod:`~hepsopt.egress.plots` (what a solve writes).
 """
 
 from .result import (

@@ -149,7 +149,11 @@ class EnvelopeMixin:
         """A problem's first meshes (default this solver's): uniform, ``[mesh] intervals`` per phase of ``degree``."""
         problem = problem or self.problem
         degree = int(problem.mesh["degree"])
-        return [Mesh.uniform(int(n), degree) for n in problem.mesh["intervals"]]
+        counts = [int(n) for n in problem.mesh["intervals"]]
+        if self.split is not None:  # a split phase's intervals shared among its parts, two at least each
+            k, cuts = self.split
+            counts = [*counts[:k], *[max(2, round(counts[k] / (cuts + 1)))] * (cuts + 1), *counts[k + 1:]]
+        return [Mesh.uniform(n, degree) for n in counts]
 
     def _aligned_meshes(self, run: EnvelopeRun, p: np.ndarray) -> list[Mesh]:
         """The problem's initial meshes with, in each phase, the interior boundary nearest to each jump of the

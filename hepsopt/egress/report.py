@@ -70,6 +70,7 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         **{k: s[k] for k in ("prop_motor_winding_temperature_max",) if k in s},
         "min_axle_load_N": s["min_axle_load_N"], "envelope_time_s": json_number(res.envelope_time_s),
         "phases": phases,
+        **({"slip_switch": res.extras["split"]} if "split" in res.extras else {}),
         "verification": {k: json_number(v) for k, v in res.verification.items()},
         "validity": res.validity,
         "limits_exceeded": res.limits_exceeded,
@@ -146,6 +147,13 @@ def pack_line(pack: dict[str, float]) -> str:
             f"{pack['loss_J'] / 1e3:.3f} kJ{gen}")
 
 
+def slip_switch_line(split: dict[str, Any]) -> str:
+    """Where the free slip switches went (``slip_switch = free``), against the envelope law's jumps."""
+    went = ", ".join(f"{s:.3f}" for s in split["switch_s_m"])
+    law = ", ".join(f"{s:.3f}" for s in split["envelope_jump_s_m"])
+    return f"slip switch      free in the {split['phase']}: at s = {went} m (the envelope law's jumps: {law} m)"
+
+
 def format_summary(res: SolveResult, problem: Problem) -> str:
     """The short table ``solve`` prints."""
     s = summary_rows(res, problem.phases)
@@ -158,6 +166,7 @@ def format_summary(res: SolveResult, problem: Problem) -> str:
         f"objective        {res.objective:.6g} {'s' if problem.objective == 'time' else 'J'}",
         f"final time       {res.final_time_s:.4f} s  (full-envelope law: {res.envelope_time_s:.4f} s)",
         f"phases           {durations}",
+        *([slip_switch_line(res.extras["split"])] if "split" in res.extras else []),
         f"final speed      {s['final_speed_m_s']:.3f} m/s ({3.6 * s['final_speed_m_s']:.2f} km/h)",
         f"battery energy   {res.energy_J / 1000:.3f} kJ" + (" (at the bus)" if res.battery else ""),
         *([pack_line(res.battery)] if res.battery else []),

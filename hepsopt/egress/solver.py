@@ -13,13 +13,12 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-import casadi as ca
 import numpy as np
 
 from .. import interrupt
 from ..errors import InfeasibleError, SolverError
 from ..ocp import linear_solver
-from ..ocp.multiphase import Mesh, MultiphaseOCP, NLPResult, Transcription
+from ..ocp.multiphase import Mesh, NLPResult, Transcription
 from ..ocp.refine import (
     RefinementPass,
     TranscriptionCache,
@@ -28,16 +27,16 @@ from ..ocp.refine import (
 )
 from ..ocp.replay import IntervalIntegrator
 from ..ocp.solution import Solution
-from ..physics import battery, thermal, validity
+from ..physics import thermal, validity
 from ..physics.options import ModelOptions
 from ..physics.powertrain import propeller_motor
 from ..problems import Problem
 from ..vehicle import Vehicle
 from . import phases as egress_phases
 from .envelope import EnvelopeMixin
+from .formulation import FormulationMixin
 from .result import (
     INFEASIBLE_STATUSES,
-    TIME_ENERGY_TIE_S_PER_J,
     EnvelopeRun,
     SolveResult,
     _with_winding,
@@ -46,106 +45,43 @@ from .result import (
     pack_balance,
     parameter_vector,
 )
+from .split import SplitMixin
 from .verify import VerifyMixin
 
 
-class EgressSolver(EnvelopeMixin, VerifyMixin):
+class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
     """A problem's NLP, built once and re-solved at many parameter values."""
 
     def __init__(self, problem: Problem, options: ModelOptions | None = None, time_limit_s: float | None = None,
-                 thermal_bound: bool = False):
+                 thermal_bound: bool = False, split: tuple[int, int] | None = None):
         """``time_limit_s``: IPOPT's wall-clock limit for each NLP solve (None: no limit). ``thermal_bound``:
         the phases carry the winding temperature as a state, bounded by 1 (with ``motor_thermal =
         winding``, a solve whose horizon is long enough for the limit to bind is handed to such a solver,
-        see :meth:`solve`)."""
+        see :meth:`solve`). ``split`` = (k, m): the problem's phase k is m + 1 phases, their boundaries free
+        (``slip_switch = free``: the twin a solve hands a point to whose envelope law's slip jumps m times there)."""
         self.problem = problem
+        self.split = split
+        #: where the envelope law's slip jumps at the point being solved (the split twin's first guess of the cuts)
+        self.split_s: list[float] = []
+        names = list(problem.phases)
+        if split is not None:
+            names = [*names[:split[0]], *[names[split[0]]] * (split[1] + 1), *names[split[0] + 1:]]
+        self.phase_names = tuple(names)
         self.time_limit_s = time_limit_s
         self.options = options if options is not None else problem.options()
         self.eps = float(problem.solver["smoothing"])
         self.thermal_bound = thermal_bound
         self.phases = [egress_phases.egress_phase(name, self.options, self.eps, thermal_bound)
-                       for name in problem.phases]
+                       for name in self.phase_names]
         self.states = self.phases[0].states
         self._bounded: EgressSolver | None = None
+        self._splitters: dict[int, EgressSolver] = {}
         self.transcription: Transcription | None = None
         self._last: SolveResult | None = None
         self._scales: list[tuple[float, np.ndarray]] = []
         self._objective_scale = 1.0
         self._cache: TranscriptionCache | None = None
         self._replayers: dict[tuple[int, int], IntervalIntegrator] = {}
-
-    # --- the OCP ----------------------------------------------------------------------------------
-    def _start_end(self, p: Any) -> tuple[Any, list[Any]]:
-        names = self.problem.phases
-        _, _, prob = egress_phases.split_parameters(p)
-        start = -prob["start_distance_m"] if names[0] == "water" else 0.0 * prob["end_distance_m"]
-        ends = []
-        for k, name in enumerate(names):
-            last = k == len(names) - 1
-            if name == "water":
-                ends.append(0.0 * prob["end_distance_m"])
-            elif name == "transition" and not last:
-                ends.append(egress_phases.emergence_distance(p, self.options))
-            else:
-                ends.append(prob["end_distance_m"])
-        return start, ends
-
-    def _ocp(self) -> MultiphaseOCP:
-        """The OCP of the problem's phases, scaled from the envelope law's trajectory."""
-        n = len(self.phases)
-        nx = len(self.states)
-        x0 = ca.SX.sym("x0", nx * n)
-        xf = ca.SX.sym("xf", nx * n)
-        durations = ca.SX.sym("T", n)
-        p = ca.SX.sym("p", len(egress_phases.PARAMETER_NAMES))
-        _, _, prob = egress_phases.split_parameters(p)
-        start, ends = self._start_end(p)
-        veh, _, _ = egress_phases.split_parameters(p)
-        e = [x0[0] - start, x0[1] - prob["start_speed_m_s"], x0[2]]
-        names = ["s0", "v0", "E0"]
-        if self.thermal_bound:
-            e += [x0[3] - veh.initial_winding_temperature, x0[4] - veh.initial_housing_temperature]
-            names += ["theta0", "theta_h0"]
-            if "theta_p" in self.states:  # the propeller motor starts at the same temperatures
-                e += [x0[5] - veh.initial_winding_temperature, x0[6] - veh.initial_housing_temperature]
-                names += ["theta_p0", "theta_ph0"]
-        i_soc = self.states.index(egress_phases.SOC) if egress_phases.SOC in self.states else -1
-        if i_soc >= 0:
-            e.append(x0[i_soc] - veh.soc_initial)
-            names.append("soc0")
-        e += [(xf[nx * k] - ends[k]) for k in range(n)]
-        lb, ub = [0.0] * len(e), [0.0] * len(e)
-        names += [f"s_end.{ph}" for ph in self.problem.phases]
-        if self.problem.objective == "energy":
-            e.append(ca.sum1(durations) - prob["max_time_s"])
-            lb.append(-np.inf)
-            ub.append(0.0)
-            names.append("arrival_time")
-            objective = xf[nx * (n - 1) + 2]
-            if i_soc >= 0:  # the chemical energy the pack gives up, its R I^2 losses included
-                objective = battery.chemical_energy_J(x0[i_soc], xf[nx * (n - 1) + i_soc], veh)
-        else:
-            objective = ca.sum1(durations)
-            if self.options.drivetrain in ("single_motor", "two_motors"):
-                # equal least times (a clutch that slips where the wheels are at their grip anyway; a propeller motor
-                # turning a propeller out of the water): the least energy
-                objective = objective + TIME_ENERGY_TIE_S_PER_J * xf[nx * (n - 1) + 2]
-        phases = [egress_phases.with_scales(mp.ocp, t, sc)
-                  for mp, (t, sc) in zip(self.phases, self._scales, strict=True)]
-        return MultiphaseOCP(
-            phases=phases, n_params=len(egress_phases.PARAMETER_NAMES),
-            objective=ca.Function("objective", [x0, xf, durations, p], [objective]),
-            boundary=ca.Function("boundary", [x0, xf, durations, p], [ca.vertcat(*e)]),
-            boundary_lb=np.array(lb), boundary_ub=np.array(ub), boundary_names=tuple(names),
-            objective_scale=self._objective_scale,
-            control_regularization=float(self.problem.solver["regularization"]))
-
-    def _ipopt(self) -> dict[str, Any]:
-        solver = self.problem.solver
-        opts: dict[str, Any] = {"max_iter": int(solver["max_iter"]), "tol": float(solver["tol"])}
-        if self.time_limit_s is not None:
-            opts["max_wall_time"] = float(self.time_limit_s)
-        return opts
 
     # --- solve --------------------------------------------------------------------------------------
     def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
@@ -192,7 +128,7 @@ class EgressSolver(EnvelopeMixin, VerifyMixin):
             if run.stalled:
                 raise InfeasibleError(f"infeasible: {run.diagnosis}")
         timing["guess_s"] = time.perf_counter() - t_start
-        if self.options.motor_thermal == "winding" and not self.thermal_bound:
+        if self.options.motor_thermal == "winding" and not self.thermal_bound and self.split is None:
             horizon = run.final_time_s if run is not None else 1.05 * (
                 guess.final_time if guess is not None else start.final_time_s)  # type: ignore[union-attr]
             if problem.objective == "energy":
@@ -206,6 +142,12 @@ class EgressSolver(EnvelopeMixin, VerifyMixin):
                     self._bounded = EgressSolver(self.problem, self.options, self.time_limit_s, thermal_bound=True)
                 return self._bounded._solve(vehicle, problem, warm, verify, refine, None, envelope,
                                             _with_winding(guess, self._bounded, vehicle, p), on_outputs)
+        if (run is not None and guess is None and start is None and self.split is None
+                and self.options.slip_switch == "free" and self.options.drivetrain == "single_motor"):
+            jumps = self.slip_jumps(run, p)
+            if jumps and len({k for k, _ in jumps}) == 1:  # the switches as free phase boundaries (SplitMixin)
+                return self._split_solve(vehicle, problem, p, verify, refine, on_outputs, jumps[0][0],
+                                         [s for _, s in jumps], timing, t_start)
         if run is not None:
             # scaled from this point's envelope run, every time: the scales are NLP parameters, so a kept
             # NLP solves this point as a fresh one would, whatever it was built at
@@ -260,7 +202,16 @@ class EgressSolver(EnvelopeMixin, VerifyMixin):
             col_err = passes[-1].max_error
             if not res.success:
                 raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
-        sol = res.solution
+        return self._finish(vehicle, problem, p, res, res.solution, run, passes, timing, col_err, final_tr, base,
+                            verify, on_outputs, t_start)
+
+    def _finish(self, vehicle: Vehicle, problem: Problem, p: np.ndarray, res: NLPResult, sol: Solution,
+                run: EnvelopeRun | None, passes: list[RefinementPass], timing: dict[str, Any], col_err: float,
+                final_tr: Transcription | None, base: NLPResult,
+                verify: bool, on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None, t_start: float,
+                extras: dict[str, Any] | None = None) -> SolveResult:
+        """The solved NLP ``res`` (its solution ``sol`` on this solver's phases) checked against the time bound,
+        its outputs, verified, recorded: the :class:`SolveResult`."""
         limit = float(problem.si()["max_time_s"])
         if problem.objective == "time" and sol.final_time > limit * (1 + 1e-9):
             # the least time exceeds the bound, so no climb meets it (the energy objective has it as a row)
@@ -287,11 +238,11 @@ class EgressSolver(EnvelopeMixin, VerifyMixin):
                              nlp=res, collocation_error=col_err,
                              validity=validity.merge(e for mp, out in zip(self.phases, outputs, strict=True)
                                                      for e in validity.assess(mp.name, out, out["t"], out["s"])))
-        result.limits_exceeded = limits_exceeded(outputs, problem.phases, self.options)
+        result.limits_exceeded = limits_exceeded(outputs, self.phase_names, self.options)
         result.battery = pack_balance(sol, self.states, p)
         result.solver = linear_solver.record([ps.attempts for ps in passes] if passes else [res.attempts])
         result.extras.update({"envelope": run, "transcription": final_tr, "base_nlp": base,
-                              "base_transcription": self.transcription, "solver": self})
+                              "base_transcription": self.transcription, "solver": self, **(extras or {})})
         self._last = result
         return result
 
@@ -335,4 +286,3 @@ class EgressSolver(EnvelopeMixin, VerifyMixin):
         t0 = time.perf_counter()
         self.transcription = Transcription(self._ocp(), meshes, self._ipopt())
         return time.perf_counter() - t0
-

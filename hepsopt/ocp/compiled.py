@@ -307,13 +307,19 @@ def compile_pending() -> None:
 
 
 def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs: a zombie (killed, not yet reaped by its new parent, which on a loaded machine
+    takes a while after a SIGKILL of its group) is gone too."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except (PermissionError, OSError):
         return True
-    return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:  # no /proc (not Linux), or it just ended
+        return True
+    return stat.rsplit(")", 1)[-1].split()[0] != "Z"
 
 
 def clean(root: Path | None, force: bool = False) -> list[Path]:

@@ -87,6 +87,11 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                    "freewheeling where it would brake; or two motors on the DC bus, the wheel motor geared to the "
                    "wheels and the propeller motor (propeller_motor_* fields) to the propeller, each with its own "
                    "envelope, loss map and winding, their electrical powers within the bus's (docs/drivetrain.md)"),
+    "slip_switch": (("mesh", "free"),
+                    "where one motor's wheel-clutch slip jumps (the pointwise optimum switching between the "
+                    "propeller's speed and the envelope's corner): at the first mesh's break moved onto the envelope "
+                    "law's jump (mesh), or at a free phase boundary the optimiser places (free: the phase is split "
+                    "there, each part's control smooth; a better optimum that converges with the mesh)"),
     "egress_battery": (("bus", "rint"),
                        "what an egress OCP counts as its energy: the motor's electrical energy at the DC bus (E_batt; "
                        "no battery state) or, besides it, the pack's state of charge as a state (R-int pack, the "
@@ -128,6 +133,7 @@ class ModelOptions:
     driveline_losses: str = "meshes"
     water: str = "sea"
     egress_battery: str = "bus"
+    slip_switch: str = "mesh"
     resistance_table: str = ""
 
     def __post_init__(self) -> None:
