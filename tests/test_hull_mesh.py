@@ -244,3 +244,21 @@ def test_the_papers_cad_claim_on_the_shipped_mesh():
     assert min(paper) > 0.2 and max(paper) < 0.85  # the claim (<= 4.8 %) does not hold for this hull
     assert -0.15 < min(prism) and max(prism) < 0.3
     assert all(abs(q) < abs(p) for p, q in zip(paper, prism, strict=True))
+
+
+def test_the_vehicle_with_the_meshs_hull_fields(tmp_path):
+    """``hepsopt hull --vehicle-out FILE`` writes the vehicle with its hull fields measured on the mesh afloat; the
+    file loads as a vehicle, carries exactly those fields and the rest unchanged."""
+    from hepsopt.vehicle import SCHEMA
+
+    out = tmp_path / "v_mesh.toml"
+    run = subprocess.run([sys.executable, "-m", "hepsopt", "hull", "--out", str(tmp_path / "h"), "--vehicle-out",
+                          str(out)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    measured = load_vehicle(out)
+    base = load_vehicle()
+    a = analyse_hull(None, base)
+    for f in SCHEMA:
+        want = a.fields.get(f.name, getattr(base, f.name))
+        assert rel(float(getattr(measured, f.name)), float(want)) < 1e-12 or getattr(measured, f.name) == want, f.name
+    assert measured.block_coefficient != base.block_coefficient

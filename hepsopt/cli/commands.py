@@ -257,6 +257,10 @@ def cmd_hull(args: argparse.Namespace) -> int:
     print(format_summary(analysis))
     paths = write_hull(analysis, out) + plot_hull(analysis, out)
     print(f"wrote {out}/" + ", ".join(p.name for p in paths))
+    if args.vehicle_out:
+        from ..hull.report import write_vehicle_with_hull
+
+        print(f"wrote {write_vehicle_with_hull(analysis, prepare_output_file(args.vehicle_out, '--vehicle-out'))}")
     return 0
 
 

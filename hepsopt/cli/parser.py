@@ -129,6 +129,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "fields")
     p.add_argument("mesh", nargs="?", help="STL, OBJ or PLY in the vehicle frame (default: the shipped paper hull)")
     p.add_argument("--scale", type=float, default=1.0, help="multiply the mesh's coordinates to metres (0.001 for mm)")
+    p.add_argument("--vehicle-out", metavar="FILE", help="also write the vehicle TOML with the hull fields measured "
+                   "on the mesh afloat (then: solve ... --vehicle FILE)")
     common(p, "output folder (default results/hull/<mesh>)")
     p.set_defaults(func=cmd_hull)
 

@@ -128,3 +128,14 @@ def plot_hull(a: HullAnalysis, out: Path) -> list[Path]:
     fig.suptitle("hydrostatic curves of the mesh (exact cut of the polyhedron)", fontsize=9)
     paths.append(save(fig, out / "hydrostatic_curves.png"))
     return paths
+
+
+def write_vehicle_with_hull(a: HullAnalysis, path: Path) -> Path:
+    """The analysed vehicle as a vehicle TOML with its hull fields replaced by those measured on the mesh afloat
+    (:attr:`HullAnalysis.fields`): the coefficient model then runs on the mesh's form."""
+    from ..vehicle import vehicle_to_toml
+
+    header = (f"the vehicle with the hull fields measured on {a.mesh.source} afloat at {a.vehicle.mass_kg:g} kg "
+              f"(trim {trim_deg(a.floating):+.3f} deg) by hepsopt hull:\n"
+              + "\n".join(f"  {n} = {v:.6g} (was {a.vehicle_fields[n]:.6g})" for n, v in a.fields.items()))
+    return write_text(path, vehicle_to_toml(a.vehicle.replace(**a.fields), header))
