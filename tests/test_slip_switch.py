@@ -62,6 +62,18 @@ def test_a_free_switch_is_a_faster_verified_climb_on_the_problems_phases():
     assert np.all(np.diff(s) >= -1e-9)  # one climb, its distance monotone across the joined parts
 
 
+def test_a_warm_start_takes_the_free_switch_too():
+    """A warm start (``solve(warm=True)``, ``doe --warm-start``) would skip the envelope law the switches are found
+    from and solve the pinned switch: with ``slip_switch = free`` every solve starts cold, so a warm solve is the
+    cold one."""
+    base = load_problem("paper_transition")
+    problem = base.with_values(POINT)
+    solver = EgressSolver(problem, problem.options().replace(slip_switch="free"))
+    cold = solver.solve(problem.vehicle(None), problem)
+    again = solver.solve(problem.vehicle(None), problem.with_values({"friction": 0.6}), warm=True)
+    assert again.final_time_s == cold.final_time_s and "split" in again.extras
+
+
 def test_without_a_jump_the_option_changes_nothing():
     """Two motors have no wheel clutch to switch: ``slip_switch = free`` leaves the solve as it is."""
     values = {**POINT, "drivetrain": "two_motors"}

@@ -116,6 +116,8 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
                   "iterations": 0}
         t_start = time.perf_counter()
         self.check_geometry(vehicle, problem)
+        if self.split is None and self.options.slip_switch == "free" and self.options.drivetrain == "single_motor":
+            start, warm = None, False  # the free switch is found from this point's own envelope law (SplitMixin)
         if start is None and warm:
             start = self._last
         run = None

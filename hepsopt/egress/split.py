@@ -67,8 +67,8 @@ class SplitMixin:
             self._splitters[key] = twin
         twin.split_s = list(s_jumps)
         res = twin._solve(vehicle, problem, False, False, refine, None, None, None, None)
-        for key in ("build_s", "solve_s", "refine_s", "iterations"):
-            timing[key] = timing.get(key, 0) + res.timing.get(key, 0)
+        for name in ("build_s", "solve_s", "refine_s", "iterations"):
+            timing[name] = timing.get(name, 0) + res.timing.get(name, 0)
         timing["iterations"] = res.iterations
         timing["guess_s"] = timing.get("guess_s", 0.0) + res.timing.get("guess_s", 0.0)
         sol = joined(res.solution, k, len(s_jumps))
