@@ -76,13 +76,12 @@ def test_a_warm_start_takes_the_free_switch_too():
 
 def test_without_a_jump_the_option_changes_nothing():
     """Two motors have no wheel clutch to switch: ``slip_switch = free`` leaves the solve as it is."""
-    values = {**POINT, "drivetrain": "two_motors"}
     base = load_problem("paper_transition")
     problem = base.with_values(POINT)
     options = problem.options().replace(drivetrain="two_motors")
     a = EgressSolver(problem, options).solve(problem.vehicle(None), problem)
     b = EgressSolver(problem, options.replace(slip_switch="free")).solve(problem.vehicle(None), problem)
-    assert values and a.final_time_s == b.final_time_s and "split" not in b.extras
+    assert a.final_time_s == b.final_time_s and "split" not in b.extras
 
 
 @pytest.mark.slow

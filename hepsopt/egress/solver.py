@@ -75,7 +75,7 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
                        for name in self.phase_names]
         self.states = self.phases[0].states
         self._bounded: EgressSolver | None = None
-        self._splitters: dict[int, EgressSolver] = {}
+        self._splitters: dict[tuple[int, int], EgressSolver] = {}
         self.transcription: Transcription | None = None
         self._last: SolveResult | None = None
         self._scales: list[tuple[float, np.ndarray]] = []

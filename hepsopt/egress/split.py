@@ -67,10 +67,9 @@ class SplitMixin:
             self._splitters[key] = twin
         twin.split_s = list(s_jumps)
         res = twin._solve(vehicle, problem, False, False, refine, None, None, None, None)
-        for name in ("build_s", "solve_s", "refine_s", "iterations"):
-            timing[name] = timing.get(name, 0) + res.timing.get(name, 0)
+        for name in ("build_s", "solve_s", "refine_s", "guess_s"):  # the twin's work added to this solve's
+            timing[name] = timing.get(name, 0.0) + res.timing.get(name, 0.0)
         timing["iterations"] = res.iterations
-        timing["guess_s"] = timing.get("guess_s", 0.0) + res.timing.get("guess_s", 0.0)
         sol = joined(res.solution, k, len(s_jumps))
         parts = res.solution.phases[k:k + len(s_jumps)]
         extras = {"split": {"phase": self.phase_names[k], "switch_s_m": [float(ph.x[0, -1]) for ph in parts],

@@ -3,6 +3,7 @@ position at the vehicle's mass, and the hull fields the coefficient model would 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -35,13 +36,14 @@ class HullAnalysis:
     fields: dict[str, float] = field(default_factory=dict)
     vehicle_fields: dict[str, float] = field(default_factory=dict)
 
-    def curves(self, drafts: int = 25, trims_deg: tuple[float, ...] = (-4.0, -2.0, 0.0, 2.0, 4.0)
-               ) -> list[dict[str, Any]]:
-        """Hydrostatic curves: volume, centre of buoyancy and waterplane over plane heights from the keel to the
-        deck (keel-relative: ``draft_m`` is the deepest point's depth) at each trim."""
+    @functools.cached_property
+    def curves(self) -> list[dict[str, Any]]:
+        """Hydrostatic curves: volume, centre of buoyancy and waterplane over 25 plane heights from the keel to the
+        deck at trims of -4, -2, 0, 2 and 4 deg (``draft_m`` the deepest point's depth), cut once for the CSV and
+        the figure alike."""
         z = self.mesh.vertices[:, 2]
-        heights = np.linspace(z.min() + 0.02 * (z.max() - z.min()), z.min() + 0.9 * (z.max() - z.min()), drafts)
-        return hull_mesh.curves(self.mesh, heights, np.radians(trims_deg))
+        heights = np.linspace(z.min() + 0.02 * (z.max() - z.min()), z.min() + 0.9 * (z.max() - z.min()), 25)
+        return hull_mesh.curves(self.mesh, heights, np.radians((-4.0, -2.0, 0.0, 2.0, 4.0)))
 
 
 def analyse_hull(path: str | Path | None, vehicle: Any, scale: float = 1.0,

@@ -64,7 +64,7 @@ def write_hull(a: HullAnalysis, out: Path) -> list[Path]:
             "level_design_draft": cut_dict(a.level), "afloat": cut_dict(a.floating),
             "hull_fields": {"mesh": a.fields, "vehicle": a.vehicle_fields}}
     paths = [write_text(out / "hull.json", json.dumps(data, indent=1, default=json_number))]
-    rows = a.curves()
+    rows = a.curves
     with open_text(out / "hydrostatics.csv", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
@@ -110,7 +110,7 @@ def plot_hull(a: HullAnalysis, out: Path) -> list[Path]:
     fig.suptitle(f"hull mesh {Path(a.mesh.source).name}: {len(a.mesh.faces)} triangles (vehicle frame: origin at "
                  "the rear wheels' ground contact)", fontsize=9)
     paths = [save(fig, out / "hull_mesh.png")]
-    rows = a.curves()
+    rows = a.curves
     fig, (c1, c2, c3) = plt.subplots(1, 3, figsize=(13, 4))
     for trim in sorted({r["trim_deg"] for r in rows}):
         sel = [r for r in rows if r["trim_deg"] == trim]
