@@ -14,7 +14,7 @@ from typing import Any
 
 import casadi as ca
 
-from .physics import land, propeller, slipway, validity, water
+from .physics import land, propeller, slipway, slipway_mesh, validity, water
 from .physics.options import ModelOptions
 from .physics.powertrain import envelope_wheel_force
 from .physics.smooth import select, smax, smin
@@ -116,6 +116,8 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
     ``inertia="literal"`` the 1.05 m a inside F_res makes the effective mass (1 + k) m, k =
     ``paper_inertia_factor``, about 1.05) and the required power P_req = (F_c + R) v.
     """
+    if options.hull == "mesh":
+        return _mesh_transition_forces(s, v, wheel_force, thrust, vehicle, slipway_angle_rad, options, eps)
     at_toe = slipway.toe(slipway_angle_rad, vehicle, options)
     d_max = at_toe.draft_m
     depth = slipway.stern_depth(s, slipway_angle_rad, at_toe, options)
@@ -173,6 +175,46 @@ def transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: An
     out.update(hydro)
     out.update(extra)
     out.update(slipway.validity_quantities(s, slipway_angle_rad, vehicle, options, d_max))
+    if options.propeller_immersion != "afloat_full":
+        out.update(_propeller_validity(v, thrust, propeller.thrust_share(depth, vehicle, options.propeller_immersion),
+                                       vehicle, options, depth))
+    return out
+
+
+def _mesh_transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehicle: Any, slipway_angle_rad: Any,
+                            options: ModelOptions, eps: float = 0.0) -> dict[str, Any]:
+    """:func:`transition_forces` with ``hull = mesh``: the attitude, buoyancy, loads and immersed hull from the mesh
+    (:mod:`hepsopt.physics.slipway_mesh`), the rolling resistance on what the wheels carry, the water model's
+    resistance on the immersed hull."""
+    hull_mesh = slipway_mesh.options_hull(options)
+    at_toe = slipway_mesh.mesh_toe(slipway_angle_rad, hull_mesh)
+    st = slipway_mesh.slipway_state(s, slipway_angle_rad, vehicle, hull_mesh, at_toe)
+    d = smax(st["height"] - hull_mesh.table.lowest_m(st["trim"]), 0.0, eps)  # the deepest draft
+    hull = water.ImmersedHull(
+        length_m=st["waterline_length_m"], beam_m=st["waterline_beam_m"], draft_m=d + 1e-9, volume_m3=st["volume_m3"],
+        wetted_area_m2=st["wetted_surface_m2"], section_area_m2=st["frontal_area_m2"],
+        transom_area_m2=st["transom_area_m2"], form=water.level_hull(vehicle, options).form)
+    hydro = water.hull_resistance(hull, v, vehicle, options)
+    weight, buoy = vehicle.weight_N, st["buoyancy"]
+    on_wheels = smax(weight - buoy, 0.0, eps)
+    f_f = land.rolling_resistance(on_wheels, vehicle.slipway_rolling_coefficient, slipway_angle_rad)
+    f_i = st["F_i"]
+    m_eff = vehicle.rotating_mass_factor * vehicle.mass_kg
+    accel = (wheel_force + thrust - f_f - f_i - hydro["R_T"]) / m_eff
+    f_c = f_f + f_i + m_eff * accel
+    r_parts = sum(val for key, val in hydro.items() if key.startswith("R_") and key != "R_T")
+    depth = st["stern_depth"]
+    out = {"draft": d, "d_max": at_toe.draft_m, "stern_depth": depth, "F_wheel": wheel_force, "thrust": thrust,
+           "F_f": f_f, "F_i": f_i, "F_c": f_c, "N_front": st["N_front"], "N_rear": st["N_rear"],
+           "F_traction_max": land.traction_limit(smax(st["N_rear"], 0.0, TRACTION_ONSET_N), vehicle.friction),
+           "accel": accel, "P_req": (f_c + hydro["R_T"]) * v, "P_wheel": wheel_force * v,
+           "P_dissipated": (f_f + r_parts) * v, "P_grade": f_i * v, "z_CG": st["z_CG"], "trim": st["trim"]}
+    out.update(hydro)
+    out.update({"L_wl": hull.length_m, "B_wl": hull.beam_m, "V_c": hull.volume_m3, "S": hull.wetted_area_m2,
+                "A_M": hull.section_area_m2, "buoyancy": buoy, "R": hydro["R_T"]})
+    out.update({k: val for k, val in st.items() if k.startswith("valid")})
+    out.update(validity.outputs(slipway.SLIPWAY_RANGES[:1],
+                                {"angle_deg": slipway_angle_rad * (180.0 / math.pi) + 0.0 * s}))
     if options.propeller_immersion != "afloat_full":
         out.update(_propeller_validity(v, thrust, propeller.thrust_share(depth, vehicle, options.propeller_immersion),
                                        vehicle, options, depth))

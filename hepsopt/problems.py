@@ -106,6 +106,9 @@ class Problem:
                 if value not in allowed:
                     raise InputError(f"--set {name} = {value!r}: allowed {', '.join(allowed)}")
                 model_over[name] = str(value)
+            elif name in FREE:
+                model_over[name] = str(Path(str(value)).resolve()) if name in ("resistance_table", "hull_mesh") \
+                    and value else str(value)
             elif name in PROBLEM_FIELDS:
                 params[name] = check_problem_value(name, value, "--set")
             elif name in FIELDS:
@@ -267,8 +270,10 @@ def load_problem(name_or_path: str) -> Problem:
         solver[key] = value
     model_over = {str(k): str(v) for k, v in _table(data, "model_options", where).items()}
     for key, value in model_over.items():
-        if key == "resistance_table":  # a towing-tank CSV, relative to the problem file
-            model_over[key] = str((path.parent / value).resolve())
+        if key in ("resistance_table", "hull_mesh"):  # a towing-tank CSV or a hull mesh, relative to the problem file
+            model_over[key] = str((path.parent / value).resolve()) if value else ""
+            continue
+        if key in FREE:
             continue
         if key not in CHOICES:
             raise InputError(f"{where}: unknown model option '{key}' (allowed: {', '.join([*CHOICES, *FREE])})")

@@ -263,6 +263,10 @@ def simulate(phase: str, vehicle: Vehicle, options: ModelOptions, *, angle_rad: 
     one of ``distance``, ``target_speed``, ``stalled``, ``time``, and the ``events`` (``t_emerged`` when
     the hull leaves the water on a slipway).
     """
+    if options.hull == "mesh":  # the mesh hull's pitch-up is this vehicle's
+        from .physics.slipway_mesh import bind
+
+        options = bind(options, effective_vehicle(vehicle, options))
     if control is not None and not isinstance(control, ControlLaw):
         return _simulate_callable(phase, vehicle, options, angle_rad, s0, v0, t_end, s_end, v_target, control,
                                   n_out, rtol, atol, stall_speed, max_step, eps, theta0, theta_h0, prop_temperatures)

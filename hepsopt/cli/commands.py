@@ -13,7 +13,7 @@ from ..outdir import prepare_output_dir, prepare_output_file
 
 def _parse_sets(items: list[str]) -> dict[str, float | str]:
     """``--set NAME=VALUE`` as ``{NAME: VALUE}``: a number, or the choice of a model option (``drivetrain=paper``)."""
-    from ..physics.options import CHOICES
+    from ..physics.options import CHOICES, FREE
 
     out: dict[str, float | str] = {}
     for item in items:
@@ -21,7 +21,7 @@ def _parse_sets(items: list[str]) -> dict[str, float | str]:
         name, value = name.strip(), value.strip()
         if not sep or not name:
             raise InputError(f"--set expects NAME=VALUE, got '{item}'")
-        if name in CHOICES:
+        if name in CHOICES or name in FREE:  # a choice, or a free value (a file's path, a scale)
             out[name] = value
             continue
         try:

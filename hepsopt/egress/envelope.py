@@ -12,7 +12,7 @@ import numpy as np
 from ..errors import InputError
 from ..ocp.multiphase import Mesh, NLPResult
 from ..ocp.solution import PhaseSolution, Solution
-from ..physics import thermal
+from ..physics import slipway_mesh, thermal
 from ..physics.model_vehicle import effective_vehicle
 from ..physics.powertrain import wheel_force_from_torque
 from ..problems import Problem
@@ -125,7 +125,11 @@ class EnvelopeMixin:
         """Raise an :class:`InputError` when the problem's geometry does not hold at this vehicle: the
         wedge does not fit the slipway, or the egress ends before the hull has left the water."""
         problem = problem or self.problem
-        if "transition" in problem.phases:
+        if "transition" in problem.phases and self.options.hull == "mesh":
+            slipway_mesh.check(effective_vehicle(vehicle, self.options),
+                               math.radians(problem.parameters["slipway_angle_deg"]),
+                               slipway_mesh.options_hull(self.options))
+        elif "transition" in problem.phases:
             _check_wedge_fits(vehicle, problem, self.options)
         if "land" in problem.phases and "transition" in problem.phases:
             s_em = float(egress_phases.emergence_distance(parameter_vector(vehicle, problem), self.options))

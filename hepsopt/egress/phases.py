@@ -126,7 +126,7 @@ def phase_vehicle(phase: str, p: np.ndarray) -> Vehicle:
 def toe_draft(p: Any, options: ModelOptions) -> Any:
     """Draft at the slipway toe (m) for an NLP parameter vector."""
     veh, angle, _ = split_parameters(p, options)
-    return slipway.toe_draft(angle, veh, options)
+    return slipway.hull_toe_draft(angle, veh, options)
 
 
 def emergence_distance(p: Any, options: ModelOptions) -> Any:
@@ -151,12 +151,13 @@ def immersion(phase: str, s: Any, veh: Any, angle: Any, options: ModelOptions, e
     if options.propeller_immersion != "afloat_full":
         if simulator_phase(phase, options) == "water":
             return phases.water_immersion(veh, options)
-        return propeller.thrust_share(slipway.stern_depth(s, angle, slipway.toe(angle, veh, options), options),
-                                      veh, options.propeller_immersion)
+        return propeller.thrust_share(slipway.hull_stern_depth(s, angle, veh, options), veh,
+                                      options.propeller_immersion)
     if phase == "water":
         return 1.0
     if phase == "transition":
-        return propeller.immersion_fraction(slipway.draft(s, slipway.toe_draft(angle, veh, options), angle, eps), veh)
+        d_toe = slipway.hull_toe_draft(angle, veh, options)
+        return propeller.immersion_fraction(slipway.draft(s, d_toe, angle, eps), veh)
     return 0.0
 
 

@@ -109,13 +109,13 @@ def _solution_draft(outputs: list[dict], phase_names: tuple[str, ...], out: Path
         return []
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4.2))
     for name, o, c in afloat:
-        a1.plot(o["s"], o["draft"], color=c, label=f"{name}: stern draft")
+        a1.plot(o["s"], o["draft"], color=c, label=f"{name}: draft")
         a2.plot(o["s"], o["immersion"], color=c, label=f"{name}: propeller immersion")
         a3.plot(o["s"], o["buoyancy"], color=c, label=f"{name}: buoyancy")
         if "N_rear" in o:
             a3.plot(o["s"], o["N_rear"], color=c, ls="--", label=f"{name}: N_rear (driven axle)")
             a3.plot(o["s"], o["N_front"], color=c, ls=":", label=f"{name}: N_front")
-    a1.set(xlabel="s (m)", ylabel="m", title="stern draft (level afloat, trimming, on the wedge)")
+    a1.set(xlabel="s (m)", ylabel="m", title="draft (the deepest point: the stern's on the wedge)")
     a2.set(xlabel="s (m)", ylabel="share of open-water thrust", title="propeller immersion", ylim=(-0.02, 1.05))
     a3.set(xlabel="s (m)", ylabel="N", title="buoyancy and axle loads")
     decorate(a1, a2, a3, fontsize=7, loc="best")

@@ -27,7 +27,8 @@ from ..ocp.refine import (
 )
 from ..ocp.replay import IntervalIntegrator
 from ..ocp.solution import Solution
-from ..physics import thermal, validity
+from ..physics import slipway_mesh, thermal, validity
+from ..physics.model_vehicle import effective_vehicle
 from ..physics.options import ModelOptions
 from ..physics.powertrain import propeller_motor
 from ..problems import Problem
@@ -69,6 +70,8 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         self.phase_names = tuple(names)
         self.time_limit_s = time_limit_s
         self.options = options if options is not None else problem.options()
+        if self.options.hull == "mesh" and not self.options.hull_vehicle:  # until a solve names its vehicle
+            self.options = slipway_mesh.bind(self.options, effective_vehicle(problem.vehicle(), self.options))
         self.eps = float(problem.solver["smoothing"])
         self.thermal_bound = thermal_bound
         self.phases = [egress_phases.egress_phase(name, self.options, self.eps, thermal_bound)
@@ -82,6 +85,15 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         self._objective_scale = 1.0
         self._cache: TranscriptionCache | None = None
         self._replayers: dict[tuple[int, int], IntervalIntegrator] = {}
+
+    def _bind_hull(self, vehicle: Vehicle) -> None:
+        """With ``hull = mesh``, the models balance the pitch-up for the vehicle solved
+        (:func:`hepsopt.physics.slipway_mesh.bind`): another mass or CG than the last builds the NLP anew."""
+        if self.options.hull != "mesh":
+            return
+        bound = slipway_mesh.bind(self.options, effective_vehicle(vehicle, self.options))
+        if bound is not self.options:
+            EgressSolver.__init__(self, self.problem, bound, self.time_limit_s, self.thermal_bound, self.split)
 
     # --- solve --------------------------------------------------------------------------------------
     def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
@@ -115,6 +127,7 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
                   "iterations": 0}
         t_start = time.perf_counter()
+        self._bind_hull(vehicle)
         self.check_geometry(vehicle, problem)
         if self.split is None and self.options.slip_switch == "free" and self.options.drivetrain == "single_motor":
             start, warm = None, False  # the free switch is found from this point's own envelope law (SplitMixin)

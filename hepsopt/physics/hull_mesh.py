@@ -112,6 +112,9 @@ class Hydrostatics:
         """The centre of buoyancy ahead of the waterline's mid-length, in % of L_WL (Holtrop's lcb)."""
         return 100.0 * (self.buoyancy_centre_earth_m[0] - self._mid_x) / self.waterline_length_m
 
+    #: the immersed hull's frontal area: its forward-facing wet faces projected on a transverse plane (the section
+    #: facing the flow; B T for a level box, B d for a box trimmed to stern depth d)
+    frontal_area_m2: float = 0.0
     _mid_x: float = 0.0
 
 
@@ -183,9 +186,11 @@ def cut(mesh: HullMesh, waterplane_z_m: float, trim_rad: float = 0.0) -> Hydrost
     beam = float(on_plane[:, 1].max() - on_plane[:, 1].min())
     x_mid = 0.5 * (x_lo + x_hi)
     midship = section_area(wet, x_mid)
-    unit = cross / np.maximum(np.linalg.norm(cross, axis=1), 1e-300)[:, None]
+    body = cross @ rot  # the faces' normals in the vehicle frame: the transom is a part of the hull at any trim
+    unit = body / np.maximum(np.linalg.norm(body, axis=1), 1e-300)[:, None]
     aft = unit[:, 0] < -math.cos(math.radians(TRANSOM_ANGLE_DEG))
-    transom = float(0.5 * np.abs(cross[aft, 0]).sum())
+    transom = float(0.5 * np.abs(body[aft, 0]).sum())
+    frontal = float(0.5 * np.clip(cross[:, 0], 0.0, None).sum())
     draft = waterplane_z_m - float(wet[:, :, 2].min())
     draft_mid = waterplane_z_m - _bottom_at(earth, x_mid)
     centre_body = tuple(float(v) for v in rot.T @ centre_earth)
@@ -194,7 +199,8 @@ def cut(mesh: HullMesh, waterplane_z_m: float, trim_rad: float = 0.0) -> Hydrost
         buoyancy_centre_m=centre_body, buoyancy_centre_earth_m=tuple(float(v) for v in centre_earth),
         wetted_surface_m2=wetted, waterplane_area_m2=area_wp, waterplane_centroid_earth_m=(x_wp, y_wp),
         second_moment_t_m4=i_xx, second_moment_l_m4=i_yy, waterline_length_m=length, waterline_beam_m=beam,
-        draft_m=draft, draft_mid_m=draft_mid, midship_area_m2=midship, transom_area_m2=transom, _mid_x=x_mid)
+        draft_m=draft, draft_mid_m=draft_mid, midship_area_m2=midship, transom_area_m2=transom,
+        frontal_area_m2=frontal, _mid_x=x_mid)
 
 
 def section_area(wet: np.ndarray, station_m: float) -> float:
@@ -289,13 +295,16 @@ def load_hull_mesh(path: str | Path, scale: float = 1.0) -> HullMesh:
     return mesh
 
 
-def check_dimensions(mesh: HullMesh, length_m: float, beam_m: float, tolerance: float = DIMENSION_TOLERANCE) -> None:
-    """The mesh's length and beam against the vehicle's ``length_m`` and ``hull_beam_m`` within ``tolerance``
-    (relative): a mesh in millimetres or inches fails with the scale that would fit."""
-    mesh_length, mesh_beam, _ = mesh.extents_m
+def check_dimensions(mesh: HullMesh, length_m: float, beam_m: float, tolerance: float = DIMENSION_TOLERANCE,
+                     extents_m: tuple[float, float] | None = None, source: str = "") -> None:
+    """The mesh's length and beam (or ``extents_m``, those of a mesh read before, with its ``source``) against the
+    vehicle's ``length_m`` and ``hull_beam_m`` within ``tolerance`` (relative): a mesh in millimetres or inches fails
+    with the scale that would fit."""
+    mesh_length, mesh_beam = extents_m if extents_m is not None else mesh.extents_m[:2]
+    source = source or mesh.source
     for what, got, want in (("length", mesh_length, length_m), ("beam", mesh_beam, beam_m)):
         if abs(got / want - 1.0) > tolerance:
-            raise HullMeshError(f"hull mesh {mesh.source}: {what} {got:.4g} m against the vehicle's {want:.4g} m "
+            raise HullMeshError(f"hull mesh {source}: {what} {got:.4g} m against the vehicle's {want:.4g} m "
                                 f"(allowed within {100 * tolerance:.0f} %): a scale of {want / got:.4g} would fit")
 
 

@@ -97,10 +97,18 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
                        "no battery state) or, besides it, the pack's state of charge as a state (R-int pack, the "
                        "generator's constant output generator_output_kw on the bus), the energy objective then the "
                        "chemical energy drawn, R I^2 losses included (docs/egress_battery.md)"),
+    "hull": (("coefficients", "mesh"),
+             "the slipway's hull: the wedge of the hull's coefficients, or a triangle mesh (hull_mesh; default the "
+             "shipped paper hull) cut exactly, through a C2 surrogate, afloat, over the balanced pitch-up and "
+             "grounded (docs/physics.md, 'The hull from a mesh'; needs toe_contact = first_contact, "
+             "buoyancy_centre = centroid)"),
 }
 #: options that take a free value rather than one of a list: name -> description
 FREE: dict[str, str] = {"resistance_table": "CSV of speed_m_s (or speed_kmh) and resistance_N at the design "
-                        "displacement, for water_resistance = table"}
+                        "displacement, for water_resistance = table",
+                        "hull_mesh": "STL, OBJ or PLY of the hull in the vehicle frame (m; origin at the rear wheels' "
+                        "ground contact, x forward, z up), for hull = mesh; empty: the shipped paper hull",
+                        "hull_mesh_scale": "the factor from the mesh's units to metres (0.001 for mm; default 1)"}
 
 
 @dataclass(frozen=True)
@@ -134,7 +142,12 @@ class ModelOptions:
     water: str = "sea"
     egress_battery: str = "bus"
     slip_switch: str = "mesh"
+    hull: str = "coefficients"
     resistance_table: str = ""
+    hull_mesh: str = ""
+    hull_mesh_scale: str = ""
+    #: with hull = mesh, the vehicle the pitch-up is balanced for (set by slipway_mesh.bind, not by a user)
+    hull_vehicle: str = ""
 
     def __post_init__(self) -> None:
         for name, (allowed, _) in CHOICES.items():
@@ -145,14 +158,43 @@ class ModelOptions:
             if not self.resistance_table:
                 raise InputError("model option water_resistance = table needs resistance_table = a CSV path")
             load_resistance_table(self.resistance_table)
+        self._check_hull()
         if self.buoyancy_centre == "centroid" and self.toe_draft != "touchdown":
             raise InputError(f"model option buoyancy_centre = centroid needs toe_draft = touchdown (got "
                              f"{self.toe_draft}): with the buoyancy behind the CG the rear axle would carry a "
                              "negative load at an Archimedes toe")
 
+    def _check_hull(self) -> None:
+        """``hull = mesh``: the options it needs, and the mesh read and checked (one-line errors)."""
+        if self.hull != "mesh":
+            if self.hull_mesh or self.hull_mesh_scale:
+                raise InputError("model option hull_mesh/hull_mesh_scale is set but hull = coefficients: "
+                                 "set hull = mesh")
+            return
+        for name, need in (("toe_contact", "first_contact"), ("buoyancy_centre", "centroid")):
+            if getattr(self, name) != need:
+                raise InputError(f"model option hull = mesh needs {name} = {need} (got {getattr(self, name)}): the "
+                                 "mesh's slipway starts afloat and balances its buoyancy where it acts")
+        try:
+            scale = float(self.hull_mesh_scale or 1.0)
+        except ValueError:
+            raise InputError(f"model option hull_mesh_scale = {self.hull_mesh_scale!r}: allowed a number in "
+                             "(0, 1000]") from None
+        if not 0.0 < scale <= 1e3:
+            raise InputError(f"model option hull_mesh_scale = {scale:g}: allowed (0, 1000]")
+        from .hull_mesh import HullMeshError
+        from .slipway_mesh import options_hull, options_table
+
+        try:
+            options_table(self)
+            if self.hull_vehicle:
+                options_hull(self)
+        except HullMeshError as exc:
+            raise InputError(str(exc)) from None
+
     def replace(self, **changes: str) -> ModelOptions:
         """A copy with some options changed (validated)."""
-        unknown = set(changes) - set(CHOICES) - set(FREE)
+        unknown = set(changes) - set(CHOICES) - set(FREE) - {"hull_vehicle"}
         if unknown:
             raise InputError(f"unknown model option(s) {', '.join(sorted(unknown))} "
                              f"(known: {', '.join([*CHOICES, *FREE])})")

@@ -32,7 +32,7 @@ from typing import Any
 
 import casadi as ca
 
-from . import land, water
+from . import land, slipway_mesh, water
 from .options import ModelOptions
 from .ranges import Range, outputs
 from .smooth import select, smax
@@ -384,3 +384,19 @@ def validity_quantities(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, o
     ratio = toe_wedge_ratio(draft_at_toe_m, slipway_angle_rad, vehicle, options)
     return outputs(SLIPWAY_RANGES, {"angle_deg": slipway_angle_rad * (180.0 / math.pi) + 0.0 * distance_m,
                                     "L_wl/L_hull": ratio + 0.0 * distance_m})
+
+
+def hull_toe_draft(slipway_angle_rad: Any, vehicle: Any, options: Any) -> Any:
+    """The deepest draft at the toe (m) of either hull: the mesh's or the wedge's d_max."""
+    if options.hull == "mesh":
+        return slipway_mesh.mesh_toe(slipway_angle_rad, slipway_mesh.options_hull(options)).draft_m
+    return toe_draft(slipway_angle_rad, vehicle, options)
+
+
+def hull_stern_depth(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, options: Any) -> Any:
+    """The stern keel's depth (m) at ``distance_m`` along the slipway with either hull (the propeller's reference)."""
+    if options.hull == "mesh":
+        hull = slipway_mesh.options_hull(options)
+        return slipway_mesh.stern_depth(distance_m, slipway_angle_rad, vehicle, hull,
+                                        slipway_mesh.mesh_toe(slipway_angle_rad, hull))
+    return stern_depth(distance_m, slipway_angle_rad, toe(slipway_angle_rad, vehicle, options), options)

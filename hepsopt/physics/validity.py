@@ -25,10 +25,11 @@ def _registry() -> dict[str, Range]:
     from .powertrain import DRIVETRAIN_RANGES
     from .propeller import PROPELLER_RANGES, VENTILATION_RANGES
     from .slipway import SLIPWAY_RANGES
+    from .slipway_mesh import MESH_SLIPWAY_RANGES
     from .water import BLUFF_RANGES, HOLTROP_MENNEN_RANGES, TABLE_RANGES
 
     return {r.output_name: r for r in (*HOLTROP_MENNEN_RANGES, *BLUFF_RANGES, *TABLE_RANGES, *PROPELLER_RANGES,
-                                       *SLIPWAY_RANGES, *DRIVETRAIN_RANGES,
+                                       *SLIPWAY_RANGES, *MESH_SLIPWAY_RANGES, *DRIVETRAIN_RANGES,
                                        *VENTILATION_RANGES)}
 
 
