@@ -205,3 +205,11 @@ def test_the_cli_rejects_a_mesh_in_millimetres(tmp_path):
     assert run.returncode == 2
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and "hull_mesh_scale = 0.001" in lines[0], run.stderr
+
+
+def test_the_solution_file_names_the_mesh():
+    from hepsopt.egress.report import _model_overrides
+
+    problem = load_problem("min_time_egress").with_values({"hull": "mesh"})
+    assert _model_overrides(problem) == {"hull": "mesh", "hull_mesh": str(sm.SHIPPED_MESH)}
+    assert _model_overrides(load_problem("min_time_egress")) == {}

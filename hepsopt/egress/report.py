@@ -83,11 +83,22 @@ def solution_dict(res: SolveResult, problem: Problem, vehicle: Vehicle, model: s
         "timing": res.timing, "iterations": res.iterations, "ipopt_status": res.ipopt_status,
         "problem": {"name": problem.name, "source": problem.source, "phases": list(problem.phases),
                     "objective": problem.objective, "parameters": problem.parameters, "mesh": problem.mesh,
-                    "solver": problem.solver},
+                    "solver": problem.solver, "model_options": _model_overrides(problem)},
         "model": model, "vehicle": vehicle.as_sections(),
         "versions": {"hepsopt": _version(), "casadi": ca.__version__, "numpy": np.__version__,
                      "scipy": scipy.__version__, "python": platform.python_version()},
     }
+
+
+def _model_overrides(problem: Problem) -> dict[str, str]:
+    """The model options the run changed from its preset (``--set``, ``[model_options]``); with the mesh hull the mesh
+    file it used."""
+    out = dict(problem.model_overrides)
+    if out.get("hull") == "mesh":
+        from ..physics.slipway_mesh import mesh_path
+
+        out["hull_mesh"] = str(mesh_path(out.get("hull_mesh", "")))
+    return out
 
 
 def _version() -> str:
