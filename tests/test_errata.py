@@ -22,9 +22,10 @@ def test_every_option_has_a_paper_and_a_consistent_choice():
         assert getattr(CONSISTENT, name) in allowed and getattr(PAPER, name) in allowed and doc
     # eq23_angle and wetted_surface_beam are printed-only errata; holtrop_version is a documented choice,
     # egress_battery a choice of what an egress counts (the bus in both presets; a problem asks for the pack), and
-    # slip_switch a choice of formulation (the mesh break in both presets; free on request)
+    # slip_switch a choice of formulation (the mesh break in both presets; free on request), and hull a choice of
+    # input (the coefficients in both presets; a mesh on request)
     assert {n for n in CHOICES if getattr(PAPER, n) != getattr(CONSISTENT, n)} >= set(CHOICES) - {
-        "eq23_angle", "wetted_surface_beam", "holtrop_version", "egress_battery", "slip_switch"}
+        "eq23_angle", "wetted_surface_beam", "holtrop_version", "egress_battery", "slip_switch", "hull"}
     with pytest.raises(InputError, match="allowed printed, theta"):
         ModelOptions(eq23_angle="twenty")
 
