@@ -157,6 +157,8 @@ def test_the_transition_forces_take_the_mesh(vehicle):
 def test_bad_mesh_options_get_one_line(tmp_path, vehicle):
     with pytest.raises(InputError, match="hull = mesh needs toe_contact"):
         CONSISTENT.replace(hull="mesh", toe_contact="none")
+    with pytest.raises(InputError, match="hull = mesh needs inertia = once"):
+        CONSISTENT.replace(hull="mesh", inertia="literal")
     with pytest.raises(InputError, match="set hull = mesh"):
         CONSISTENT.replace(hull_mesh="x.stl")
     with pytest.raises(InputError, match="no such file"):

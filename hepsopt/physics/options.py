@@ -171,10 +171,11 @@ class ModelOptions:
                 raise InputError("model option hull_mesh/hull_mesh_scale is set but hull = coefficients: "
                                  "set hull = mesh")
             return
-        for name, need in (("toe_contact", "first_contact"), ("buoyancy_centre", "centroid")):
+        for name, need in (("toe_contact", "first_contact"), ("buoyancy_centre", "centroid"),
+                           ("transition_rolling", "consistent"), ("inertia", "once")):
             if getattr(self, name) != need:
                 raise InputError(f"model option hull = mesh needs {name} = {need} (got {getattr(self, name)}): the "
-                                 "mesh's slipway starts afloat and balances its buoyancy where it acts")
+                                 "mesh's slipway is built on the consistent model's transition")
         try:
             scale = float(self.hull_mesh_scale or 1.0)
         except ValueError:
