@@ -189,7 +189,7 @@ def _mesh_transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehic
     hull_mesh = slipway_mesh.options_hull(options)
     at_toe = slipway_mesh.mesh_toe(slipway_angle_rad, hull_mesh)
     st = slipway_mesh.slipway_state(s, slipway_angle_rad, vehicle, hull_mesh, at_toe)
-    d = smax(st["height"] - hull_mesh.table.lowest_m(st["trim"]), 0.0, eps)  # the deepest draft
+    d = smax(st["draft_m"], 0.0, eps)  # the deepest draft
     hull = water.ImmersedHull(
         length_m=st["waterline_length_m"], beam_m=st["waterline_beam_m"], draft_m=d + 1e-9, volume_m3=st["volume_m3"],
         wetted_area_m2=st["wetted_surface_m2"], section_area_m2=st["frontal_area_m2"],
@@ -212,7 +212,7 @@ def _mesh_transition_forces(s: Any, v: Any, wheel_force: Any, thrust: Any, vehic
     out.update(hydro)
     out.update({"L_wl": hull.length_m, "B_wl": hull.beam_m, "V_c": hull.volume_m3, "S": hull.wetted_area_m2,
                 "A_M": hull.section_area_m2, "buoyancy": buoy, "R": hydro["R_T"]})
-    out.update({k: val for k, val in st.items() if k.startswith("valid")})
+    out.update({k: val for k, val in st.items() if k.startswith(validity.PREFIX)})
     out.update(validity.outputs(slipway.SLIPWAY_RANGES[:1],
                                 {"angle_deg": slipway_angle_rad * (180.0 / math.pi) + 0.0 * s}))
     if options.propeller_immersion != "afloat_full":

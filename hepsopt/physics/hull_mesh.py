@@ -295,14 +295,16 @@ def load_hull_mesh(path: str | Path, scale: float = 1.0) -> HullMesh:
     return mesh
 
 
-def check_dimensions(mesh: HullMesh, length_m: float, beam_m: float, tolerance: float = DIMENSION_TOLERANCE,
-                     extents_m: tuple[float, float] | None = None, source: str = "") -> None:
-    """The mesh's length and beam (or ``extents_m``, those of a mesh read before, with its ``source``) against the
-    vehicle's ``length_m`` and ``hull_beam_m`` within ``tolerance`` (relative): a mesh in millimetres or inches fails
-    with the scale that would fit."""
-    mesh_length, mesh_beam = extents_m if extents_m is not None else mesh.extents_m[:2]
-    source = source or mesh.source
-    for what, got, want in (("length", mesh_length, length_m), ("beam", mesh_beam, beam_m)):
+def check_dimensions(mesh: HullMesh, length_m: float, beam_m: float, tolerance: float = DIMENSION_TOLERANCE) -> None:
+    """The mesh's length and beam against the vehicle's ``length_m`` and ``hull_beam_m`` within ``tolerance``
+    (relative): a mesh in millimetres or inches fails with the scale that would fit."""
+    check_extents(float(mesh.extents_m[0]), float(mesh.extents_m[1]), length_m, beam_m, mesh.source, tolerance)
+
+
+def check_extents(mesh_length_m: float, mesh_beam_m: float, length_m: float, beam_m: float, source: str,
+                  tolerance: float = DIMENSION_TOLERANCE) -> None:
+    """:func:`check_dimensions` on a mesh's length and beam read before (``source`` names it)."""
+    for what, got, want in (("length", mesh_length_m, length_m), ("beam", mesh_beam_m, beam_m)):
         if abs(got / want - 1.0) > tolerance:
             raise HullMeshError(f"hull mesh {source}: {what} {got:.4g} m against the vehicle's {want:.4g} m "
                                 f"(allowed within {100 * tolerance:.0f} %): a scale of {want / got:.4g} would fit")

@@ -100,8 +100,8 @@ CHOICES: dict[str, tuple[tuple[str, ...], str]] = {
     "hull": (("coefficients", "mesh"),
              "the slipway's hull: the wedge of the hull's coefficients, or a triangle mesh (hull_mesh; default the "
              "shipped paper hull) cut exactly, through a C2 surrogate, afloat, over the balanced pitch-up and "
-             "grounded (docs/physics.md, 'The hull from a mesh'; needs toe_contact = first_contact, "
-             "buoyancy_centre = centroid)"),
+             "grounded (docs/physics.md, 'The hull from a mesh'; needs the consistent transition: toe_contact = "
+             "first_contact, buoyancy_centre = centroid, transition_rolling = consistent, inertia = once)"),
 }
 #: options that take a free value rather than one of a list: name -> description
 FREE: dict[str, str] = {"resistance_table": "CSV of speed_m_s (or speed_kmh) and resistance_N at the design "

@@ -132,9 +132,9 @@ def _lower_corners(mesh: hull_mesh.HullMesh) -> np.ndarray:
     return np.array(lower)
 
 
-def _heights(mesh: hull_mesh.HullMesh, trims: np.ndarray) -> np.ndarray:
+def _heights(mesh: hull_mesh.HullMesh, trims: np.ndarray) -> tuple[np.ndarray, list[float]]:
     """The grid of plane heights: from below the lowest point at any trim to below the highest point's least height
-    (so the hull is never awash)."""
+    (so the hull is never awash); and the lowest point's height at each trim."""
     lows, highs = [], []
     for t in trims:
         z = mesh.vertices @ hull_mesh.rotation(float(t)).T
@@ -142,17 +142,16 @@ def _heights(mesh: hull_mesh.HullMesh, trims: np.ndarray) -> np.ndarray:
         highs.append(z[:, 2].max())
     lo, hi = min(lows) - HEIGHT_STEP_M, min(highs) - 0.5 * HEIGHT_STEP_M
     n = int(math.ceil((hi - lo) / HEIGHT_STEP_M)) + 1
-    return np.linspace(lo, hi, n)
+    return np.linspace(lo, hi, n), [float(v) for v in lows]
 
 
 def build_table(mesh: hull_mesh.HullMesh, source: str = "") -> HullTable:
     """Cut ``mesh`` on the table's grid (about 1,700 exact cuts, a few seconds)."""
     lo, hi = (math.radians(a) for a in TRIM_RANGE_DEG)
     trims = np.linspace(lo, hi, int(round((TRIM_RANGE_DEG[1] - TRIM_RANGE_DEG[0]) / TRIM_STEP_DEG)) + 1)
-    heights = _heights(mesh, trims)
+    heights, lows = _heights(mesh, trims)
     values = np.zeros((trims.size, heights.size, len(CHANNELS)))
-    for i, t in enumerate(trims):
-        low = float((mesh.vertices @ hull_mesh.rotation(float(t)).T)[:, 2].min())
+    for i, (t, low) in enumerate(zip(trims, lows, strict=True)):
         for j, z in enumerate(heights):
             if z <= low + 1e-9:
                 continue
@@ -272,7 +271,6 @@ class PitchCurve:
 
     float_trim_rad: float
     float_height_m: float
-    level_height_m: float
     trims_rad: np.ndarray
     heights_m: np.ndarray
     contact_heights_m: np.ndarray
@@ -303,9 +301,8 @@ def pitch_curve(table: HullTable, key: str) -> PitchCurve:
         raise hull_mesh.HullMeshError(f"hull mesh {table.source}: it cannot float {mass:g} kg "
                                       f"({table.volume_m3 * rho:.0f} kg when awash)")
     z = float(table.heights_m[-1])
-    for _ in range(NEWTON_AFLOAT):
+    for _ in range(NEWTON_AFLOAT):  # level first: the trimmed balance's start
         z = float(steps["level"](z, target))
-    level = z
     tz = ca.DM([0.0, z])
     for _ in range(2 * NEWTON_AFLOAT):
         tz = steps["float"](tz[0], tz[1], target, w)
@@ -325,7 +322,7 @@ def pitch_curve(table: HullTable, key: str) -> PitchCurve:
     if np.any(np.diff(contact) <= 0.0):
         raise hull_mesh.HullMeshError(f"hull mesh {table.source}: its pitch-up does not rise monotonically with the "
                                       "trim (the front contact's balance has more than one trim)")
-    return PitchCurve(trim0, height0, level, trims, heights, contact)
+    return PitchCurve(trim0, height0, trims, heights, contact)
 
 
 @dataclass(frozen=True)
@@ -358,7 +355,7 @@ class MeshToe:
     """What a slipway fixes with a mesh hull (m, rad): the floating attitude, the front contact's height over the
     water at the first contact and at touchdown, the water-plane height at touchdown, the deepest draft there
     (``draft_m``, what the wedge model calls d_max: the hull leaves the water ``draft_m / sin(theta)`` after the toe),
-    the pitch-up's length and the level floating draft."""
+    and the pitch-up's length."""
 
     float_trim_rad: Any
     float_height_m: Any
@@ -367,19 +364,17 @@ class MeshToe:
     toe_height_m: Any
     draft_m: Any
     pitch_up_m: Any
-    floating_draft_m: Any
 
 
 def mesh_toe(slipway_angle_rad: Any, hull: MeshHull) -> MeshToe:
     """The :class:`MeshToe` of a slipway (floats or CasADi symbols)."""
     c = hull.curve
-    at = hull.curve.by_trim(slipway_angle_rad)
+    at = c.by_trim(slipway_angle_rad)
     toe_height, toe_contact = at[0], at[1]
     contact = c.contact_heights_m[0]
     draft = toe_height - hull.table.lowest_m(slipway_angle_rad)
     return MeshToe(c.float_trim_rad, c.float_height_m, contact, toe_contact, toe_height, draft,
-                   (toe_contact - contact) / ca.sin(slipway_angle_rad),
-                   c.level_height_m - hull.table.lowest_m(0.0))
+                   (toe_contact - contact) / ca.sin(slipway_angle_rad))
 
 
 def attitude(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, hull: MeshHull, at_toe: MeshToe
@@ -416,13 +411,14 @@ def stern_depth(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, hull: Mes
 def slipway_state(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, hull: MeshHull,
                   at_toe: MeshToe | None = None) -> dict[str, Any]:
     """Everything the transition's forces take from the hull at ``distance_m`` (m): the attitude, the immersed hull
-    (surrogate channels; zero once it has left the water), the buoyancy (N), the grade force (W - B) sin(theta) and
+    (surrogate channels; zero once it has left the water) and its deepest draft (m, exact), the buoyancy (N), the grade force (W - B) sin(theta) and
     the axle loads (N), the CG's height (m above the toe's rear contact) and the validity outputs."""
     at_toe = mesh_toe(slipway_angle_rad, hull) if at_toe is None else at_toe
     table = hull.table
     trim, height = attitude(distance_m, slipway_angle_rad, vehicle, hull, at_toe)
     q = table.at(trim, height)
-    wet = height > table.lowest_m(trim)
+    low = table.lowest_m(trim)
+    wet = height > low
     q = {k: select(wet, v if k == "moment_x_m4" else smax(v, 0.0), 0.0 * v) for k, v in q.items()}
     g = vehicle.gravity_m_s2
     weight = vehicle.mass_kg * g
@@ -438,8 +434,8 @@ def slipway_state(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, hull: M
     wb = vehicle.wheelbase_m
     # the CG's height above the toe's rear contact: the front contact climbs the ramp, the body trims about it
     z_cg = (distance_m + wb) * sin_t - (wb - x_g) * ca.sin(trim) + z_g * ca.cos(trim)
-    return {**q, "trim": trim, "height": height, "buoyancy": buoy, "F_i": (weight - buoy) * sin_t,
-            "N_front": n_f, "N_rear": n_r, "z_CG": z_cg,
+    return {**q, "trim": trim, "height": height, "draft_m": height - low, "buoyancy": buoy,
+            "F_i": (weight - buoy) * sin_t, "N_front": n_f, "N_rear": n_r, "z_CG": z_cg,
             "stern_depth": body_point_depth(-vehicle.rear_overhang_m, vehicle.ground_clearance_m, trim, height),
             **outputs(MESH_SLIPWAY_RANGES, {"trim_deg": trim * (180.0 / math.pi)})}
 
@@ -453,8 +449,8 @@ def check(vehicle: Any, slipway_angle_rad: float, hull: MeshHull) -> None:
     table = hull.table
     lo, hi = table.bounds_m
     try:
-        hull_mesh.check_dimensions(None, vehicle.length_m, vehicle.hull_beam_m,  # type: ignore[arg-type]
-                                   extents_m=(float(hi[0] - lo[0]), float(hi[1] - lo[1])), source=table.source)
+        hull_mesh.check_extents(float(hi[0] - lo[0]), float(hi[1] - lo[1]), vehicle.length_m, vehicle.hull_beam_m,
+                                table.source)
     except hull_mesh.HullMeshError as exc:
         raise InputError(f"{exc} (hull_mesh_scale)") from None
     if lo[2] < -1e-6:
