@@ -411,8 +411,9 @@ def stern_depth(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, hull: Mes
 def slipway_state(distance_m: Any, slipway_angle_rad: Any, vehicle: Any, hull: MeshHull,
                   at_toe: MeshToe | None = None) -> dict[str, Any]:
     """Everything the transition's forces take from the hull at ``distance_m`` (m): the attitude, the immersed hull
-    (surrogate channels; zero once it has left the water) and its deepest draft (m, exact), the buoyancy (N), the grade force (W - B) sin(theta) and
-    the axle loads (N), the CG's height (m above the toe's rear contact) and the validity outputs."""
+    (surrogate channels; zero once it has left the water) and its deepest draft (m, exact), the buoyancy (N), the
+    grade force (W - B) sin(theta) and the axle loads (N), the CG's height (m above the toe's rear contact) and the
+    validity outputs."""
     at_toe = mesh_toe(slipway_angle_rad, hull) if at_toe is None else at_toe
     table = hull.table
     trim, height = attitude(distance_m, slipway_angle_rad, vehicle, hull, at_toe)
