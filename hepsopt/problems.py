@@ -13,7 +13,8 @@ A problem file (see ``problems/*.toml``)::
                                  # corner_resolution (0: off; else split corners of the control to that fraction),
                                  # limit_tolerance (halve intervals whose polynomials pass a path bound between
                                  # the points by more than that, in the rows' scaled units; 0: off)
-    [solver]                     # max_iter, tol, smoothing
+    [solver]                     # max_iter, tol, smoothing, regularization, homotopy_regularization (default
+                                 # 1e-4 for the time objective, 0 for the energy: see EgressSolver.solve)
 
 The egress runs along the slipway axis s (m, 0 at the toe, positive up the ramp): ``water`` from
 ``s = -start_distance_m`` to the toe, ``transition`` from the toe to where the hull leaves the water
@@ -57,7 +58,14 @@ PROBLEM_FIELDS: dict[str, ProblemField] = {f.name: f for f in (
 )}
 MESH_DEFAULTS: dict[str, Any] = {"intervals": None, "degree": 3, "tolerance": 1e-6, "max_passes": 6,
                                  "max_intervals": 80, "corner_resolution": 0.0, "limit_tolerance": 1e-3}
-SOLVER_DEFAULTS: dict[str, Any] = {"max_iter": 1000, "tol": 1e-9, "smoothing": 1e-3, "regularization": 1e-6}
+SOLVER_DEFAULTS: dict[str, Any] = {"max_iter": 1000, "tol": 1e-9, "smoothing": 1e-3, "regularization": 1e-6,
+                                   "homotopy_regularization": None}
+#: ``homotopy_regularization`` by objective when a problem gives none: the time objective's passes at 1e-4 took 42 %
+#: fewer IPOPT iterations over six points of min_time_egress and ended on better optima at three (docs/solver.md);
+#: the energy objective's took 7 % more and ended 0.3 % worse at one, so it has none
+HOMOTOPY_DEFAULTS = {"time": 1e-4, "energy": 0.0}
+#: the [solver] keys that may be 0 (no regularisation; no homotopy)
+_ZERO_ALLOWED = ("regularization", "homotopy_regularization")
 OBJECTIVES = ("time", "energy")
 PHASE_ORDER = ("water", "transition", "land")
 
@@ -265,9 +273,12 @@ def load_problem(name_or_path: str) -> Problem:
         if key not in SOLVER_DEFAULTS:
             raise InputError(f"{where}: unknown key '{key}' in [solver] (allowed: {', '.join(SOLVER_DEFAULTS)})")
         if isinstance(value, bool) or not isinstance(value, int | float) or value < 0 or (
-                value == 0 and key != "regularization"):
-            raise InputError(f"{where}: [solver] {key} = {value!r}: allowed a positive number")
+                value == 0 and key not in _ZERO_ALLOWED):
+            allowed = "0 or a positive number" if key in _ZERO_ALLOWED else "a positive number"
+            raise InputError(f"{where}: [solver] {key} = {value!r}: allowed {allowed}")
         solver[key] = value
+    if solver["homotopy_regularization"] is None:
+        solver["homotopy_regularization"] = HOMOTOPY_DEFAULTS[objective]
     model_over = {str(k): str(v) for k, v in _table(data, "model_options", where).items()}
     for key, value in model_over.items():
         if key in ("resistance_table", "hull_mesh"):  # a towing-tank CSV or a hull mesh, relative to the problem file

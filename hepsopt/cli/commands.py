@@ -110,7 +110,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
             plural = "s" if ps.over_limits != 1 else ""
             corners += f", {ps.over_limits} interval{plural} over a limit between the points"
         print(f"mesh pass {ps.index}: intervals {ps.intervals}, collocation error {ps.max_error:.2e}{corners}, "
-              f"{ps.iterations} iterations ({ps.status}), build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
+              f"regularisation {ps.regularization:.0e}, {ps.iterations} iterations ({ps.status}), "
+              f"build {ps.build_s:.2f} s, solve {ps.solve_s:.2f} s")
     print(format_summary(result, problem))
     warn(result.validity)
     for entry in result.limits_exceeded:

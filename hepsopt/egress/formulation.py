@@ -93,6 +93,17 @@ class FormulationMixin:
             objective_scale=self._objective_scale,
             control_regularization=float(self.problem.solver["regularization"]))
 
+    @staticmethod
+    def regularization_weights(problem: Any) -> tuple[float, float]:
+        """(the problem's control regularisation, the homotopy's): the passes solve at the larger
+        (``[solver] homotopy_regularization``), and the last step lowers it to the problem's own
+        (``regularization``, default 1e-6) on the final mesh (:meth:`hepsopt.egress.EgressSolver.solve`); equal (or
+        no regularisation at all): no homotopy."""
+        r = float(problem.solver["regularization"])
+        if r <= 0.0:
+            return r, r
+        return r, max(r, float(problem.solver["homotopy_regularization"]))
+
     def _ipopt(self) -> dict[str, Any]:
         solver = self.problem.solver
         opts: dict[str, Any] = {"max_iter": int(solver["max_iter"]), "tol": float(solver["tol"])}

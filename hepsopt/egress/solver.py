@@ -183,6 +183,8 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
             run = run if run is not None else self.envelope(p)
             if not run.stalled:
                 self.transcription = self.transcription.on(self._aligned_meshes(run, p))
+        r_final, r_homotopy = self.regularization_weights(problem)
+        self.transcription = self.transcription.with_regularization(r_homotopy)
         res, run = self._first_solve(p, start, run, timing, guess)
         if not res.success:
             run = run if run is not None else self.envelope(p)
@@ -199,24 +201,28 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         passes: list[RefinementPass] = []
         col_err = float("nan")
         final_tr = self.transcription
+        t1 = time.perf_counter()
         if refine:
             tr = self.transcription
             assert tr is not None
-            t1 = time.perf_counter()
             mesh_cfg = problem.mesh
             final_tr, res, passes, _ = solve_refined(
                 tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
                 max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
                 result=res, cache=self._cache, corner_resolution=float(mesh_cfg["corner_resolution"]),
                 limit_tolerance=float(mesh_cfg["limit_tolerance"]))
+            if not res.success:
+                raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
+        if r_homotopy != r_final:  # the homotopy's last step: the problem's own regularisation on the final mesh
+            assert final_tr is not None
+            final_tr, res, passes = self._lower_regularization(final_tr, res, p, problem, passes, r_final, refine)
+        if passes:
             later = passes[1:]
             timing["build_s"] += sum(ps.build_s for ps in later)
             timing["solve_s"] += sum(ps.solve_s for ps in later)
             timing["iterations"] += sum(ps.iterations for ps in later)
             timing["refine_s"] = time.perf_counter() - t1 - sum(ps.build_s + ps.solve_s for ps in later)
             col_err = passes[-1].max_error
-            if not res.success:
-                raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
         return self._finish(vehicle, problem, p, res, res.solution, run, passes, timing, col_err, final_tr, base,
                             verify, on_outputs, t_start)
 
@@ -260,6 +266,40 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
                               "base_transcription": self.transcription, "solver": self, **(extras or {})})
         self._last = result
         return result
+
+    def _lower_regularization(self, tr: Transcription, res: NLPResult, p: np.ndarray, problem: Problem,
+                              passes: list[RefinementPass], weight: float, refine: bool
+                              ) -> tuple[Transcription, NLPResult, list[RefinementPass]]:
+        """The homotopy's last step: the solution ``res`` of ``tr`` (solved at the homotopy's regularisation) solved
+        again at the problem's own ``weight``, from its variables and multipliers (IPOPT's warm start; a failed
+        warm start once more from its variables alone), then refined further if the lower weight asks for it.
+        Returns the final transcription, its result and every pass (the earlier ``passes`` first; without
+        ``refine`` the first solve counts as pass 0)."""
+        low = tr.with_regularization(weight)
+        out = low.solve(p, None, warm_from=res)
+        if not out.success:
+            failed = out
+            out = low.solve(p, res.solution, primal=True)
+            out.iterations += failed.iterations
+            out.solve_s += failed.solve_s
+            out.attempts = [*failed.attempts, *retried(out.attempts, f"retry from the primal point: {failed.status}")]
+        if not out.success:
+            raise SolverError(f"IPOPT did not converge when the regularisation was lowered to {weight:g}: {out.status}")
+        if not passes:  # no refinement: the first solve is pass 0
+            passes = [RefinementPass(0, [m.intervals for m in tr.meshes], float("nan"), [], res.iterations,
+                                     res.status, 0.0, res.solve_s, regularization=tr.regularization)]
+        mesh_cfg = problem.mesh
+        final_tr, out, more, _ = solve_refined(
+            low.ocp, low.meshes, p, None, tol=float(mesh_cfg["tolerance"]),
+            max_passes=int(mesh_cfg["max_passes"]) if refine else 0, max_intervals=int(mesh_cfg["max_intervals"]),
+            ipopt_options=self._ipopt(), transcription=low, result=out, cache=self._cache,
+            corner_resolution=float(mesh_cfg["corner_resolution"]) if refine else 0.0,
+            limit_tolerance=float(mesh_cfg["limit_tolerance"]) if refine else 0.0)
+        for k, ps in enumerate(more):
+            ps.index = len(passes) + k
+        if not out.success:
+            raise SolverError(f"IPOPT did not converge on the refined mesh: {out.status}")
+        return final_tr, out, [*passes, *more]
 
     def _set_scales(self, scales: list[tuple[float, np.ndarray]], objective: float) -> None:
         """The phases' (duration, state magnitudes) and the objective's magnitude (a time, or an energy

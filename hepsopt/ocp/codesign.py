@@ -117,7 +117,7 @@ class CoDesignNLP:
             g_parts += block.g
             self.lbg_rows += block.lbg
             self.ubg_rows += block.ubg
-            p_parts += [q, *block.fractions, *block.scale_syms]
+            p_parts += [q, *block.fractions, *block.scale_syms, block.regularization_weight]
             metrics.append(block.metric)
             self._blocks.append(block)
             msc = ca.MX.sym(f"mscale_{sc.name}")
@@ -180,7 +180,7 @@ class CoDesignNLP:
         parts: list[np.ndarray] = []
         for sc, qi, scales in zip(self.scenarios, q, self._scales(), strict=True):
             parts += [np.asarray(qi, float).ravel(), *[m.fractions for m in sc.meshes], *scale_values(scales),
-                      [float(sc.ocp.objective_scale)]]
+                      [float(sc.ocp.control_regularization), float(sc.ocp.objective_scale)]]
         return np.concatenate([*parts, [float(objective_scale)]])
 
     def pack(self, z: np.ndarray, solutions: list[Solution]) -> np.ndarray:

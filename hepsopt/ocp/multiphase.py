@@ -59,9 +59,11 @@ class Transcription:
         self._lbw_si, self._ubw_si = block.lbw_si, block.ubw_si
         self.scales = tuple((np.asarray(ph.state_scale, float).copy(), float(ph.duration_scale)) for ph in ocp.phases)
         self.objective_scale = float(ocp.objective_scale)
+        #: the weight of the control regularisation, an NLP parameter (:meth:`with_regularization`)
+        self.regularization = float(ocp.control_regularization)
         self.g = ca.vertcat(*block.g)
         self.lbg, self.ubg = np.concatenate(block.lbg), np.concatenate(block.ubg)
-        p_all = ca.vertcat(p, *block.fractions, *block.scale_syms, osc)
+        p_all = ca.vertcat(p, *block.fractions, *block.scale_syms, osc, block.regularization_weight)
         self._nlp = {"x": self.w, "p": p_all, "f": objective, "g": self.g}
         self._derivatives = derivative_functions(self.w, p_all, p, objective, block.g, block.kernels, ocp.n_params,
                                                  ocp.derivative_cache)
@@ -93,6 +95,15 @@ class Transcription:
         view.objective_scale = float(objective_scale)
         return view
 
+    def with_regularization(self, weight: float) -> Transcription:
+        """This NLP (the same built solvers) with another weight of the control regularisation (the OCP's
+        ``control_regularization`` by default; a parameter, so that a homotopy lowers it on one NLP)."""
+        if self.ocp.control_regularization <= 0.0 and weight > 0.0:
+            raise ValueError("this OCP has no control regularisation to weigh")
+        view = copy.copy(self)
+        view.regularization = float(weight)
+        return view
+
     def _w_scale(self) -> np.ndarray:
         """The scale of every NLP variable (SI = scaled x scale)."""
         return w_scale(self.ocp.phases, self.meshes, self.scales)
@@ -109,9 +120,10 @@ class Transcription:
 
     def nlp_parameters(self, params: np.ndarray) -> np.ndarray:
         """The NLP's parameter vector: the OCP's parameters, every phase's interval fractions, then the
-        scales (per phase the states' and the duration's, then the objective's)."""
+        scales (per phase the states' and the duration's, then the objective's), then the regularisation's
+        weight."""
         return np.concatenate([np.asarray(params, float).ravel(), *[m.fractions for m in self.meshes],
-                               *scale_values(self.scales), [self.objective_scale]])
+                               *scale_values(self.scales), [self.objective_scale, self.regularization]])
 
     def _solver(self, mode: str) -> ca.Function:
         """The IPOPT instance for a start ``mode``: cold, primal (a good guess) or warm (with multipliers)."""

@@ -133,6 +133,8 @@ class RefinementPass:
     over_limits: int = 0
     #: the IPOPT attempts of the pass (:func:`hepsopt.ocp.ipopt.attempt_record`), retries included
     attempts: list[dict] = field(default_factory=list)
+    #: the weight of the control regularisation the pass solved at (:meth:`Transcription.with_regularization`)
+    regularization: float = 0.0
 
 
 #: the times per interval at which the path rows are checked along the polynomials, between the NLP's
@@ -286,7 +288,7 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         n_over = int(sum(o.sum() for o in over))
         passes.append(RefinementPass(index, [m.intervals for m in current.meshes], max(worst), worst,
                                      result.iterations, result.status, build_s, result.solve_s, n_corners, n_over,
-                                     list(result.attempts)))
+                                     list(result.attempts), current.regularization))
         if not result.success or (max(worst) <= tol and n_corners == 0 and n_over == 0) or index == max_passes:
             break
         new_meshes = [refined_mesh(m, e, tol, max_intervals, base.intervals, c | o)
@@ -295,7 +297,9 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
             break
         previous: Solution = result.solution
         scaled, build_s = cache.get(new_meshes)
-        current = scaled.with_scales(current.scales, current.objective_scale)  # the point's scales, not the cache's
+        # the point's scales and regularisation weight, not the cache's
+        current = scaled.with_scales(current.scales, current.objective_scale).with_regularization(
+            current.regularization)
         result = current.solve(params, previous)
         if not result.success:
             # IPOPT's path from a start this close to the optimum is fragile (a difference of 1e-9 in the

@@ -75,6 +75,9 @@ class Block:
     durations: ca.MX
     metric: ca.MX
     regularization: ca.MX
+    #: the NLP parameter that weighs the control regularisation (its value is the weight itself, default the
+    #: OCP's ``control_regularization``: :meth:`Transcription.with_regularization`)
+    regularization_weight: ca.MX
     #: per phase, where its interval kernel's rows and variables sit (:mod:`hepsopt.ocp.derivatives`)
     kernels: list[KernelRows] = field(default_factory=list)
 
@@ -198,17 +201,19 @@ def transcribe(ocp: MultiphaseOCP, meshes: list[Mesh], p: ca.MX, offset: int = 0
     if ocp.boundary is not None:
         add_g("boundary", ocp.boundary(x0, xf, durations, p), ocp.boundary_lb, ocp.boundary_ub)
     regularization = ca.MX(0.0)
+    weight = ca.MX.sym("regularization_weight")  # an NLP parameter: the solve's homotopy lowers it on one NLP
     if ocp.control_regularization > 0.0:
         # r * sum over phases of the quadrature of (u/u_scale)^2 dt / T: picks one of equal optima
         for ph, mesh, u, fractions in zip(ocp.phases, meshes, us, fraction_syms, strict=True):
             weights = ca.kron(fractions, ca.DM(radau_scheme(mesh.degree).quadrature))
             usc = np.asarray(ph.control_scale, dtype=float)
-            regularization += ocp.control_regularization * ca.sum2(
+            regularization += weight * ca.sum2(
                 ca.sum1((u / ca.repmat(ca.DM(usc), 1, u.shape[1])) ** 2) * weights.T)
     return Block(w=ca.vertcat(*w_parts), lbw_si=np.concatenate(lbw), ubw_si=np.concatenate(ubw), slices=slices,
                  g=g_parts, lbg=lbg, ubg=ubg, blocks=constraint_blocks, fractions=fraction_syms,
                  scale_syms=scale_syms, x0=x0, xf=xf, durations=durations,
-                 metric=ocp.objective(x0, xf, durations, p), regularization=regularization, kernels=kernels)
+                 metric=ocp.objective(x0, xf, durations, p), regularization=regularization, kernels=kernels,
+                 regularization_weight=weight)
 
 
 def w_scale(phases: list[Phase], meshes: list[Mesh], scales: tuple) -> np.ndarray:
