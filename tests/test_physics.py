@@ -113,3 +113,24 @@ def test_open_water_propeller_consistency(vehicle):
     assert 0 < thrust_power < env["shaft_power"] * vehicle.driveline_efficiency
     assert env["shaft_power"] <= vehicle.peak_power_W * (1 + 1e-9)
     assert env["torque"] <= vehicle.max_torque_nm * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("angle_deg", [4.0, 10.0, 22.0])
+def test_the_toe_draft_function_is_the_expression(consistent_vehicle, angle_deg):
+    """A symbolic angle and vehicle get the toe's draft through one cached CasADi Function: at numbers it is the
+    numeric expression's value, and its rear load at touchdown is zero (touchdown's own condition, a second check)."""
+    import casadi as ca
+
+    from hepsopt.vehicle import NAMES, Vehicle
+
+    a, q = ca.SX.sym("a"), ca.SX.sym("q", len(NAMES))
+    symbolic = ca.Function("d", [a, q], [slipway.toe_draft(a, Vehicle.from_vector(q), CONSISTENT)])
+    angle = math.radians(angle_deg)
+    d_num = slipway.toe_draft(angle, consistent_vehicle, CONSISTENT)
+    assert isinstance(d_num, float)
+    assert float(symbolic(angle, consistent_vehicle.to_vector())) == pytest.approx(d_num, rel=1e-14)
+    v = consistent_vehicle
+    rho = slipway.transition_density(v, CONSISTENT)
+    buoyancy = rho * v.gravity_m_s2 * slipway.displaced_volume(d_num, angle, v, CONSISTENT)
+    _, rear = slipway.axle_loads(v.mass_kg * v.gravity_m_s2, buoyancy, d_num, angle, v, CONSISTENT)
+    assert abs(float(rear)) < 1e-6 * v.mass_kg * v.gravity_m_s2

@@ -26,12 +26,14 @@ Floats or CasADi symbols; SI units.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
 
+from ..vehicle import NAMES, Vehicle
 from . import land, slipway_mesh, water
 from .options import ModelOptions
 from .ranges import Range, outputs
@@ -128,6 +130,24 @@ def axle_loads(weight_N: Any, buoyancy_N: Any, draft_m: Any, slipway_angle_rad: 
 
 
 def toe_draft(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, iterations: int = 8) -> Any:
+    """Stern draft at the slipway toe d_max (m), eq (22) with phi = 0: :func:`toe_draft_expression`, which a
+    symbolic angle or vehicle gets through one CasADi Function per model (built once: its unrolled Newton steps cost
+    0.04 s of Python a time, and building the egress phases asks for it 15 times)."""
+    fields = [getattr(vehicle, n) for n in NAMES]
+    if not any(isinstance(v, ca.SX | ca.MX) for v in [slipway_angle_rad, *fields]):
+        return toe_draft_expression(slipway_angle_rad, vehicle, options, iterations)
+    return _toe_draft_function(options, iterations)(slipway_angle_rad, ca.vertcat(*fields))
+
+
+@functools.lru_cache(maxsize=32)
+def _toe_draft_function(options: ModelOptions, iterations: int) -> ca.Function:
+    """:func:`toe_draft_expression` as a Function of (angle rad, the vehicle's fields in schema order)."""
+    angle, q = ca.SX.sym("slipway_angle_rad"), ca.SX.sym("vehicle", len(NAMES))
+    return ca.Function("toe_draft", [angle, q], [toe_draft_expression(angle, Vehicle.from_vector(q), options,
+                                                                      iterations)])
+
+
+def toe_draft_expression(slipway_angle_rad: Any, vehicle: Any, options: ModelOptions, iterations: int = 8) -> Any:
     """Stern draft at the slipway toe d_max (m), eq (22) with phi = 0.
 
     ``fitted``: the paper's values, d_ref (m/860)^a (sin(theta)/sin 20)^b (0.685 m quoted at 860 kg, 20 deg);
