@@ -61,7 +61,7 @@ MESH_DEFAULTS: dict[str, Any] = {"intervals": None, "degree": 3, "tolerance": 1e
 SOLVER_DEFAULTS: dict[str, Any] = {"max_iter": 1000, "tol": 1e-9, "smoothing": 1e-3, "regularization": 1e-6,
                                    "homotopy_regularization": None}
 #: ``homotopy_regularization`` by objective when a problem gives none: the time objective's passes at 1e-4 took 42 %
-#: fewer IPOPT iterations over six points of min_time_egress and ended on better optima at three (docs/solver.md);
+#: fewer IPOPT iterations over six points of min_time_egress and ended on better optima at three (docs/solve.md);
 #: the energy objective's took 7 % more and ended 0.3 % worse at one, so it has none
 HOMOTOPY_DEFAULTS = {"time": 1e-4, "energy": 0.0}
 #: the [solver] keys that may be 0 (no regularisation; no homotopy)

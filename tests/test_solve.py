@@ -183,6 +183,10 @@ def test_cli_solve_paper_transition_writes_solution_csv_and_plots(tmp_path):
     assert all(a["linear_solver"] == "mumps" for ps in data["refinement"] for a in ps["attempts"])
     assert [ps["iterations"] for ps in data["refinement"]] == [
         sum(a["iterations"] for a in ps["attempts"]) for ps in data["refinement"]]
+    # the regularisation homotopy: the passes at 1e-4, the last at the problem's own 1e-6, each pass line naming it
+    weights = [ps["regularization"] for ps in data["refinement"]]
+    assert weights[0] == 1e-4 and weights[-1] == 1e-6 and sorted(weights, reverse=True) == weights
+    assert sum("regularisation 1e-06" in line for line in r.stdout.splitlines()) >= 1
     assert "linear solver    mumps (MUMPS (the default)); no retry" in r.stdout
     assert data["timing"]["build_s"] > 0 and data["timing"]["solve_s"] > 0
     assert data["phases"][0]["trajectory"]["s"][-1] == pytest.approx(data["phases"][1]["trajectory"]["s"][0])

@@ -246,7 +246,8 @@ def solve_report(out: Path, summary: str = "", argv: list[str] | None = None) ->
                                f"{len(d.get('linear_solver', {}).get('retries', []))} retries")],
     ]
     passes = [[p["pass"], str(p["intervals"]), f"{p['max_error']:.2e}", p["iterations"], p["status"],
-               p.get("intervals_over_limits", 0)] for p in d.get("refinement", [])]
+               p.get("intervals_over_limits", 0), f"{p.get('regularization', float('nan')):.0e}"]
+              for p in d.get("refinement", [])]
     phases = [[p["name"], f"{p['t_start_s']:.4f}", f"{p['duration_s']:.4f}", p["intervals"], p["degree"]]
               for p in d.get("phases", [])]
     prob = d.get("problem", {})
@@ -256,7 +257,7 @@ def solve_report(out: Path, summary: str = "", argv: list[str] | None = None) ->
         ("Result", table(["quantity", "value"], numbers, raw=True)),
         ("Phases", table(["phase", "start (s)", "duration (s)", "intervals", "degree"], phases)),
         ("Mesh refinement", table(["pass", "intervals", "max error", "iterations", "status",
-                                   "intervals over a limit"], passes)),
+                                   "intervals over a limit", "regularisation"], passes)),
         ("Validity of the empirical models", validity_list(d.get("validity", []))),
         ("Limits the model leaves unenforced", "<p>None exceeded.</p>" if not limits else
          table(list(limits[0].keys()), [list(e.values()) for e in limits])),
