@@ -7,12 +7,15 @@
 Targets (issue 4, this 2-core machine): >= 20 points/s for paper_transition; re-solving >= 5x faster
 than rebuilding; issue 12: >= 10 points/s on 2 workers. Each row is measured with the kernel cache
 cold (off: the SX kernels a fresh clone runs) and warm (compiled first; ``hepsopt.ocp.compiled``),
-then the CLI ``solve`` timing of bench_solve.py. Every number printed is measured in this run.
+then the same sweep cold and warm-started side by side (points/s, IPOPT iterations per point, the share of
+fallbacks to a cold start, the warm answers' agreement with the cold ones: issue 30), then the CLI ``solve``
+timing of bench_solve.py. Every number printed is measured in this run.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import statistics
 import tempfile
@@ -40,6 +43,54 @@ def sweep_rate(name: str, points: int, workers: int) -> tuple[float, dict[str, i
         _, rep, _ = run_doe(name, vary_flags(name, points), workers=workers, out=out, boundary=False,
                             progress=False)
         return rep.done / (time.perf_counter() - t0), rep.counts
+
+
+def _results(folder: str) -> dict[tuple[str, ...], dict[str, str]]:
+    """results.csv of a sweep folder by the point's inputs."""
+    with open(f"{folder}/results.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
+    columns = list(rows[0]) if rows else []
+    inputs = columns[:columns.index("status")] if "status" in columns else []
+    return {tuple(r[c] for c in inputs): r for r in rows}
+
+
+def warm_vs_cold(name: str, points: int, workers: int) -> list[dict[str, float]]:
+    """The same sweep twice in one run: every point from its own envelope law (the default, ``cold``), and
+    each from the nearest point its worker solved (``--warm-start``). Per mode: points/s of wall time, IPOPT
+    iterations per solved point, the share of points whose warm start failed and was solved cold again (the
+    fallback), and the warm answers' agreement with the cold ones (within 1e-7 relative; the worst)."""
+    out, rows = [], {}
+    for warm in (False, True):
+        with tempfile.TemporaryDirectory() as folder:
+            t0 = time.perf_counter()
+            _, rep, _ = run_doe(name, vary_flags(name, points), workers=workers, out=folder, boundary=False,
+                                progress=False, warm_start=warm)
+            wall = time.perf_counter() - t0
+            rows[warm] = _results(folder)
+        solved = [r for r in rows[warm].values() if r["status"] == "optimal"]
+        fallbacks = sum("retry cold from the envelope law" in r.get("retries", "") for r in solved)
+        out.append({"warm": warm, "rate": rep.done / wall,
+                    "iterations": statistics.mean(float(r["iterations"]) for r in solved) if solved else math.nan,
+                    "fallbacks": fallbacks / max(len(solved), 1)})
+    diffs = [abs(float(w["objective"]) - float(rows[False][k]["objective"])) / abs(float(rows[False][k]["objective"]))
+             for k, w in rows[True].items()
+             if w["status"] == "optimal" and rows[False].get(k, {}).get("status") == "optimal"]
+    out[1]["within"] = sum(d <= 1e-7 for d in diffs) / max(len(diffs), 1)
+    out[1]["worst"] = max(diffs, default=math.nan)
+    return out
+
+
+def print_warm_vs_cold(problems: list[str], points: int, workers: int = 2) -> None:
+    """Issue 30's side-by-side: each sweep cold and warm-started in one run (kernel cache as the caller set)."""
+    print(f"\nthe same {points}-point sweep on {workers} workers, each point cold (its own envelope law) and "
+          "warm-started from its worker's nearest solved point (--warm-start)")
+    print(f"{'problem':<18} {'start':>5} {'points/s':>9} {'it./point':>10} {'fallbacks':>10} "
+          f"{'within 1e-7 of cold':>20} {'worst rel.':>11}")
+    for name in problems:
+        for r in warm_vs_cold(name, points, workers):
+            tail = (f"{r['within']:>20.0%} {r['worst']:>11.1e}" if r["warm"] else f"{'-':>20} {'-':>11}")
+            print(f"{name:<18} {'warm' if r['warm'] else 'cold':>5} {r['rate']:>9.2f} {r['iterations']:>10.1f} "
+                  f"{r['fallbacks']:>10.0%} {tail}")
 
 
 def rebuild_vs_resolve(name: str, n: int) -> tuple[float, float, float]:
@@ -93,6 +144,9 @@ def main() -> None:
                 print(f"{name:<18} {mode:>7} {r1:>15.2f} {r2:>16.2f} {r2 / r1:>6.2f} {rb:>13.2f} {rs:>14.3f} "
                       f"{rb / rs:>8.1f}x {rw:>10.3f} {rb / rw:>8.1f}x  {c1}")
     print("\ntarget (issue 12): >= 10 points/s for paper_transition on 2 workers")
+    with tempfile.TemporaryDirectory() as folder:
+        kernel_cache("warm", args.problems[0], folder)
+        print_warm_vs_cold(args.problems, args.points)
     print_cli_table(args.problems, args.cli_runs)
 
 
