@@ -22,6 +22,7 @@ from ..ocp.multiphase import Mesh, NLPResult, Transcription
 from ..ocp.refine import (
     RefinementPass,
     TranscriptionCache,
+    after_retry,
     retried,
     solve_refined,
 )
@@ -203,16 +204,8 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         final_tr = self.transcription
         t1 = time.perf_counter()
         if refine:
-            tr = self.transcription
-            assert tr is not None
-            mesh_cfg = problem.mesh
-            final_tr, res, passes, _ = solve_refined(
-                tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]), max_passes=int(mesh_cfg["max_passes"]),
-                max_intervals=int(mesh_cfg["max_intervals"]), ipopt_options=self._ipopt(), transcription=tr,
-                result=res, cache=self._cache, corner_resolution=float(mesh_cfg["corner_resolution"]),
-                limit_tolerance=float(mesh_cfg["limit_tolerance"]))
-            if not res.success:
-                raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
+            assert self.transcription is not None
+            final_tr, res, passes = self._refined(self.transcription, res, p, problem)
         if r_homotopy != r_final:  # the homotopy's last step: the problem's own regularisation on the final mesh
             assert final_tr is not None
             final_tr, res, passes = self._lower_regularization(final_tr, res, p, problem, passes, r_final, refine)
@@ -278,28 +271,33 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         low = tr.with_regularization(weight)
         out = low.solve(p, None, warm_from=res)
         if not out.success:
-            failed = out
-            out = low.solve(p, res.solution, primal=True)
-            out.iterations += failed.iterations
-            out.solve_s += failed.solve_s
-            out.attempts = [*failed.attempts, *retried(out.attempts, f"retry from the primal point: {failed.status}")]
+            out = after_retry(out, low.solve(p, res.solution, primal=True),
+                              f"retry from the primal point: {out.status}")
         if not out.success:
             raise SolverError(f"IPOPT did not converge when the regularisation was lowered to {weight:g}: {out.status}")
         if not passes:  # no refinement: the first solve is pass 0
             passes = [RefinementPass(0, [m.intervals for m in tr.meshes], float("nan"), [], res.iterations,
                                      res.status, 0.0, res.solve_s, regularization=tr.regularization)]
-        mesh_cfg = problem.mesh
-        final_tr, out, more, _ = solve_refined(
-            low.ocp, low.meshes, p, None, tol=float(mesh_cfg["tolerance"]),
-            max_passes=int(mesh_cfg["max_passes"]) if refine else 0, max_intervals=int(mesh_cfg["max_intervals"]),
-            ipopt_options=self._ipopt(), transcription=low, result=out, cache=self._cache,
-            corner_resolution=float(mesh_cfg["corner_resolution"]) if refine else 0.0,
-            limit_tolerance=float(mesh_cfg["limit_tolerance"]) if refine else 0.0)
+        final_tr, out, more = self._refined(low, out, p, problem, refine)
         for k, ps in enumerate(more):
             ps.index = len(passes) + k
-        if not out.success:
-            raise SolverError(f"IPOPT did not converge on the refined mesh: {out.status}")
         return final_tr, out, [*passes, *more]
+
+    def _refined(self, tr: Transcription, res: NLPResult, p: np.ndarray, problem: Problem, refine: bool = True
+                 ) -> tuple[Transcription, NLPResult, list[RefinementPass]]:
+        """``res`` (solved on ``tr``) refined by the problem's ``[mesh]`` (:func:`solve_refined`; without ``refine``
+        only its collocation error measured, as one pass): the final transcription, its result and the passes.
+        Raises :class:`SolverError` if a pass fails."""
+        mesh_cfg = problem.mesh
+        final_tr, res, passes, _ = solve_refined(
+            tr.ocp, tr.meshes, p, None, tol=float(mesh_cfg["tolerance"]),
+            max_passes=int(mesh_cfg["max_passes"]) if refine else 0, max_intervals=int(mesh_cfg["max_intervals"]),
+            ipopt_options=self._ipopt(), transcription=tr, result=res, cache=self._cache,
+            corner_resolution=float(mesh_cfg["corner_resolution"]) if refine else 0.0,
+            limit_tolerance=float(mesh_cfg["limit_tolerance"]) if refine else 0.0)
+        if not res.success:
+            raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
+        return final_tr, res, passes
 
     def _set_scales(self, scales: list[tuple[float, np.ndarray]], objective: float) -> None:
         """The phases' (duration, state magnitudes) and the objective's magnitude (a time, or an energy

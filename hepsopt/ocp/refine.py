@@ -305,16 +305,23 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
             # IPOPT's path from a start this close to the optimum is fragile (a difference of 1e-9 in the
             # start decides between 48 iterations and its restoration phase failing): once more, unscaled
             failed = result
-            result = current.solve(params, previous, mode="unscaled")
-            result.iterations += failed.iterations
-            result.solve_s += failed.solve_s
-            result.attempts = [*failed.attempts, *retried(result.attempts, f"retry unscaled: {failed.status}")]
+            result = after_retry(failed, current.solve(params, previous, mode="unscaled"),
+                                 f"retry unscaled: {failed.status}")
     return current, result, passes, errs
 
 
 def retried(attempts: list[dict], reason: str) -> list[dict]:
     """``attempts`` of a retry, the first marked with the retry's ``reason``."""
     return [{**a, "reason": reason} if i == 0 else a for i, a in enumerate(attempts)]
+
+
+def after_retry(failed: NLPResult, result: NLPResult, reason: str) -> NLPResult:
+    """``result``, the solve that retried ``failed``, counting both: their iterations and seconds, and every attempt
+    (the retry's first marked with its ``reason``)."""
+    result.iterations += failed.iterations
+    result.solve_s += failed.solve_s
+    result.attempts = [*failed.attempts, *retried(result.attempts, reason)]
+    return result
 
 
 def interval_errors(ocp: MultiphaseOCP, k: int, sol: PhaseSolution, params: np.ndarray,
