@@ -3,12 +3,17 @@ shares (km/h, kW and degrees at this edge only)."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+with warnings.catch_warnings():
+    # pyplot's import tries the 3-D projection and warns on any failure of it; hepsopt draws no 3-D axes, and
+    # the warning (seen once on a loaded machine, in the figure process) would break a CLI's one-line error
+    warnings.filterwarnings("ignore", message="Unable to import Axes3D", category=UserWarning)
+    import matplotlib.pyplot as plt  # noqa: E402
 
 from .outdir import save_figure  # noqa: E402
 

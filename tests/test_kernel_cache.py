@@ -161,9 +161,10 @@ def test_a_killed_build_is_cleaned_up(tmp_path, monkeypatch):
     compiled.schedule(f, key)
     proc = compiled.flush()
     assert proc is not None
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 300
     while not list(kernels.glob("build_*/owner.pid")) and time.monotonic() < deadline:
         time.sleep(0.01)
+    assert list(kernels.glob("build_*/owner.pid")), "the compiler process did not start in 300 s"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     [work] = list(kernels.glob("build_*"))

@@ -425,7 +425,10 @@ def build(work: Path) -> None:
     cc = compiler()
     root = work.parent
     try:
-        (work / "owner.pid").write_text(str(os.getpid()))
+        # written whole or not at all: a kill between creating the file and writing it would leave an empty
+        # owner, and the folder kept for a minute as one whose compiler has not started
+        (work / "owner.pid.tmp").write_text(str(os.getpid()))
+        os.replace(work / "owner.pid.tmp", work / "owner.pid")
         clean(root, force=True)
         for saved, name, dest in json.loads((work / "manifest.json").read_text()):
             dest = Path(dest)
