@@ -263,6 +263,13 @@ def test_optimal_sweep_agrees_with_single_solves_and_records_failures(tmp_path):
             assert warm_rows[key][1] == pytest.approx(t, rel=1e-3)
     write_reports(warm)
     assert "warm-started from neighbouring points" in (warm / "summary.md").read_text()
+    # results.csv names the neighbour each point followed (the worker's nearest solved point): the first solved
+    # point none, the second the first
+    with open(warm / "results.csv", newline="") as fh:
+        solved = [r for r in csv.DictReader(fh) if r["status"] == "optimal"]
+    first, second = sorted(solved, key=lambda r: r["started_from"] != "")
+    assert len(solved) == 2 and first["started_from"] == ""
+    assert second["started_from"].endswith(f"NLPs from friction=0.6 slipway_angle_deg={first['slipway_angle_deg']}")
 
 
 def test_timeout_is_recorded_and_the_sweep_goes_on(tmp_path):

@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--retry-failed", action="store_true",
                    help="run again the stored points that failed or timed out (an interrupt stores nothing)")
     p.add_argument("--warm-start", action="store_true",
-                   help="start each solve from the nearest solved point (faster; the answers may then depend on "
-                        "the order of the points, see the README)")
+                   help="each point follows the nearest solved point: its NLPs start from that one's on the same "
+                        "mesh (fewer IPOPT iterations; some answers may then be other local optima, see docs/doe.md)")
     p.add_argument("--out", help="output folder (default results/doe/<problem>/)")
     p.add_argument("--no-report", action="store_true", help="do not write report.html (the run's page)")
     p.set_defaults(func=cmd_doe)

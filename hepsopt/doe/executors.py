@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import itertools
 import multiprocessing as mp
 import re
@@ -61,22 +62,26 @@ def check_executor_flags(workers: int | None, scheduler: str | None, dask_local:
 
 
 def execute(fn: Callable[..., Any], tasks: list[tuple], workers: int = 1, scheduler: str | None = None,
-            dask_local: int | None = None) -> Iterator[Any]:
+            dask_local: int | None = None, chains: bool = False) -> Iterator[Any]:
     """``fn(*task)`` for every task, results in the order they finish: in this process, in a pool of
-    ``workers`` processes or on a Dask cluster. Closing the iterator (or Ctrl-C while it runs) stops the
-    workers; unfinished tasks are dropped, never reported."""
+    ``workers`` processes or on a Dask cluster. ``chains``: the tasks are a path (each a neighbour of the one
+    before): each worker process runs a contiguous stretch of it in order (:func:`_process_chains`; a Dask
+    cluster schedules as it likes). Closing the iterator (or Ctrl-C while it runs) stops the workers;
+    unfinished tasks are dropped, never reported."""
     if scheduler or dask_local:
         return _dask(fn, tasks, scheduler, dask_local)
     if workers > 1 and len(tasks) > 1:
+        if chains:
+            return _process_chains(fn, tasks, workers)
         return _process_pool(fn, tasks, workers)
     return (fn(*task) for task in tasks)
 
 
 def drain(fn: Callable[..., Any], tasks: list[tuple], each: Callable[[Any], None], workers: int = 1,
-          scheduler: str | None = None, dask_local: int | None = None) -> bool:
+          scheduler: str | None = None, dask_local: int | None = None, chains: bool = False) -> bool:
     """Run the tasks (:func:`execute`) and hand every result to ``each`` as it finishes (to store it).
     Returns whether Ctrl-C stopped the run: then the tasks in flight are dropped and the workers stopped."""
-    results = execute(fn, tasks, workers, scheduler, dask_local)
+    results = execute(fn, tasks, workers, scheduler, dask_local, chains)
     try:
         for result in results:
             each(result)
@@ -87,10 +92,56 @@ def drain(fn: Callable[..., Any], tasks: list[tuple], each: Callable[[Any], None
     return False
 
 
-def _process_pool(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> Iterator[Any]:
+def _pool(workers: int) -> ProcessPoolExecutor:
     # the workers ignore SIGINT: the parent alone decides, and terminates them with their half-done tasks
-    pool = ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=_WorkerContext(),
-                               initializer=interrupt.ignore_in_worker)
+    return ProcessPoolExecutor(max_workers=workers, mp_context=_WorkerContext(), initializer=interrupt.ignore_in_worker)
+
+
+def _stop(pools: list[ProcessPoolExecutor], pending: Any) -> None:
+    """Shut the pools down; with tasks still ``pending``, terminate their processes (the tasks are abandoned)."""
+    processes = [p for pool in pools for p in getattr(pool, "_processes", {}).values()] if pending else []
+    for fut in pending:
+        fut.cancel()
+    for pool in pools:
+        pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:  # stopped, not waited for: their tasks are abandoned
+        proc.terminate()
+    for proc in processes:
+        proc.join(5)
+
+
+def _process_chains(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> Iterator[Any]:
+    """The path ``tasks`` cut into ``workers`` contiguous stretches, each run in order by its own process (one
+    task in flight each), so that every task follows its neighbour in the same process. A process whose stretch
+    is done takes the last task of the longest stretch left, and so walks that one backwards from its end."""
+    n = min(workers, len(tasks))
+    bounds = [round(i * len(tasks) / n) for i in range(n + 1)]
+    stretches = [collections.deque(tasks[a:b]) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+    pools = [_pool(1) for _ in range(n)]
+    pending: dict[Future, int] = {}
+
+    def submit(i: int) -> None:
+        own = stretches[i]
+        longest = max(stretches, key=len)
+        task = own.popleft() if own else (longest.pop() if longest else None)
+        if task is not None:
+            pending[pools[i].submit(fn, *task)] = i
+
+    try:
+        for i in range(n):
+            submit(i)
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                i = pending.pop(fut)
+                yield fut.result()
+                submit(i)
+    finally:
+        _stop(pools, pending)
+
+
+def _process_pool(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> Iterator[Any]:
+    pool = _pool(min(workers, len(tasks)))
     pending: set[Future] = set()
     it = iter(tasks)
     try:
@@ -104,14 +155,7 @@ def _process_pool(fn: Callable[..., Any], tasks: list[tuple], workers: int) -> I
                 if nxt is not None:
                     pending.add(pool.submit(fn, *nxt))
     finally:
-        processes = list(getattr(pool, "_processes", {}).values()) if pending else []
-        for fut in pending:
-            fut.cancel()
-        pool.shutdown(wait=False, cancel_futures=True)
-        for proc in processes:  # stopped, not waited for: their tasks are abandoned
-            proc.terminate()
-        for proc in processes:
-            proc.join(5)
+        _stop([pool], pending)
 
 
 def _dask(fn: Callable[..., Any], tasks: list[tuple], scheduler: str | None, local_workers: int | None

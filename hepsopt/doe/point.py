@@ -41,9 +41,9 @@ class SweepConfig:
     fixed: tuple[tuple[str, float], ...] = ()
     mode: str = "optimal"
     timeout_s: float | None = None
-    #: start each solve from the nearest point this worker has solved (faster, but on this non-convex NLP
-    #: the answer may then depend on the order of the points); default: every point starts like a single
-    #: ``solve``, from the full-envelope law, so a sweep's numbers are a single solve's
+    #: each point follows the nearest point its worker solved (``EgressSolver.solve(follow=...)``: each NLP starts
+    #: from that one's on the same mesh; fewer iterations, but on this non-convex NLP an answer may then be another
+    #: local optimum); default: every point solves like a single ``solve``, so a sweep's numbers are single solves'
     warm_start: bool = False
 
     @functools.cached_property
@@ -94,7 +94,7 @@ class _WorkerState:
     def __init__(self) -> None:
         self.lock = threading.Lock()  # IPOPT is not thread-safe: one solve at a time in a process
         self.solvers: dict[str, Any] = {}
-        self.solved: dict[str, list[tuple[np.ndarray, Any]]] = {}
+        self.solved: dict[str, list[tuple[np.ndarray, str, Any]]] = {}
 
 
 _STATE = _WorkerState()
@@ -135,17 +135,24 @@ def _run_point(config: SweepConfig, point: dict[str, float], z: np.ndarray) -> P
             metrics = replay_metrics(solver, parameter_vector(vehicle, problem), entries)
         else:
             cache = _STATE.solved.setdefault(cfg, []) if config.warm_start else None
-            start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z)))[1] if cache else None
+            _, neighbour, start = min(cache, key=lambda c: float(np.linalg.norm(c[0] - z))) if cache else (
+                None, None, None)
             # the kept NLPs take this point's own scales (NLP parameters): the point solves as a single
-            # solve does, whatever this worker solved before
-            res = solver.solve(vehicle, problem, warm=False, start=start)
+            # solve does, whatever this worker solved before; with --warm-start each of its NLPs starts from
+            # the nearest solved point's NLP on the same mesh (EgressSolver.solve's ``follow``)
+            res = solver.solve(vehicle, problem, warm=False, follow=start)
             compiled.flush()  # a worker may never exit through atexit: its new kernels go to the compiler now
             if cache is not None:
-                cache.append((z, res))
+                cache.append((z, key, res))
                 del cache[:-WARM_CACHE]
+                book = res.extras.get("start_book")
+                solver_record = {**res.solver, "start": {
+                    "neighbour": neighbour, "nlps_from_neighbour": book.followed if book else 0,
+                    "nlps": book.solved if book else 0}}
+            else:
+                solver_record = res.solver
             metrics = solve_metrics(res)
             entries = res.validity
-            solver_record = res.solver
         status, message = ("simulated" if config.mode == "replay" else "optimal"), ""
         solve_s = float(metrics.get("solve_s") or 0.0)
         if config.timeout_s is not None and solve_s > config.timeout_s:

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 from typing import Any
@@ -36,20 +37,29 @@ def load(directory: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], l
 
 def write_csv(meta: dict[str, Any], rows: list[dict[str, Any]], out: Path) -> Path:
     """``results.csv``: the factors, the status, the metrics (SI), the message and the model ranges left
-    (``validity``), one row a point."""
+    (``validity``), the linear solvers and retries, and (``--warm-start``) the neighbour a point followed and how
+    many of its NLPs started from that one's (``started_from``), one row a point."""
     path = out / "results.csv"
     factors = meta.get("factors", [])
     cols = [*factors, "status", *METRICS, "worker", "message"]
     with open_text(path, newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([*cols, "validity", "linear_solver", "retries"])
+        w.writerow([*cols, "validity", "linear_solver", "retries", "started_from"])
         for r in rows:
             outside = "; ".join(f"{e['model']} {e['quantity']} = {e['value']:.4g}" for e in r.get("validity") or [])
             record = r.get("solver") or {}
             retries = "; ".join(f"pass {a['pass']}: {a['reason']} ({a['linear_solver']}, {a['status']}, "
                                 f"{a['iterations']} it.)" for a in record.get("retries", []))
-            w.writerow([*(_cell(r.get(c)) for c in cols), outside, "+".join(record.get("used", [])), retries])
+            start = record.get("start") or {}
+            started = (f"{start['nlps_from_neighbour']} of {start['nlps']} NLPs from {_point_text(start['neighbour'])}"
+                       if start.get("neighbour") else "")
+            w.writerow([*(_cell(r.get(c)) for c in cols), outside, "+".join(record.get("used", [])), retries, started])
     return path
+
+
+def _point_text(key: str) -> str:
+    """A point's key (JSON of its values by name) as ``name=value`` pairs."""
+    return " ".join(f"{k}={v:g}" for k, v in json.loads(key).items())
 
 
 def _cell(v: Any) -> Any:

@@ -137,7 +137,10 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int = 1, scheduler: str
             if on_result:
                 on_result(res)
 
-        interrupted = drain(run_point, tasks, record, workers, scheduler, dask_local)
+        # warm-started, the points (a nearest-neighbour path already) run in one contiguous stretch per worker:
+        # each point's neighbour is then solved in the same process (the start it follows)
+        interrupted = drain(run_point, tasks, record, workers, scheduler, dask_local,
+                            chains=spec.config.warm_start and spec.config.mode == "optimal")
         return SweepReport(len(points), len(points) - len(todo), sum(counts.values()), counts,
                            time.perf_counter() - t0, interrupted)
     finally:

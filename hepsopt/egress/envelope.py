@@ -10,7 +10,9 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..ocp.follow import StartBook
 from ..ocp.multiphase import Mesh, NLPResult
+from ..ocp.refine import retried
 from ..ocp.solution import PhaseSolution, Solution
 from ..physics import slipway_mesh, thermal
 from ..physics.model_vehicle import effective_vehicle
@@ -148,6 +150,41 @@ class EnvelopeMixin:
             return start.solution, None
         assert run is not None
         return Solution([self._phase_from_guess(k, run, p) for k in range(len(self.phases))]), None
+
+    def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
+                     timing: dict[str, float], trajectory: Solution | None = None, book: StartBook | None = None
+                     ) -> tuple[NLPResult, EnvelopeRun | None]:
+        """Solve on the current NLP from ``trajectory``, ``start``, the ``book``'s neighbour (its NLP on this mesh)
+        or the envelope law; if a warm start fails, retry cold from the envelope law. Returns the result and the
+        envelope run (if one was simulated); the result is recorded in ``book``."""
+        assert self.transcription is not None
+        followed = (book.start(self.transcription) if book is not None and start is None and trajectory is None
+                    else None)
+        if trajectory is not None:
+            guess, warm_from = trajectory, None
+        elif followed is not None:
+            guess, warm_from = None, followed
+        else:
+            guess, warm_from = self._start_guess(start, p, run)
+        res = self.transcription.solve(p, guess, warm_from=warm_from,
+                                       primal=start is not None or trajectory is not None)
+        if followed is not None:
+            book.followed += res.success  # type: ignore[union-attr]
+        timing["solve_s"] += res.solve_s
+        timing["iterations"] += res.iterations
+        if not res.success and (start is not None or followed is not None):
+            run = run if run is not None else self.envelope(p)
+            if not run.stalled:
+                guess, _ = self._start_guess(None, p, run)
+                failed = res
+                res = self.transcription.solve(p, guess)
+                res.attempts = [*failed.attempts,
+                                *retried(res.attempts, f"retry cold from the envelope law: {failed.status}")]
+                timing["solve_s"] += res.solve_s
+                timing["iterations"] += res.iterations
+        if book is not None:
+            book.record(self.transcription, res)
+        return res, run
 
     def _initial_meshes(self, problem: Problem | None = None) -> list[Mesh]:
         """A problem's first meshes (default this solver's): uniform, ``[mesh] intervals`` per phase of ``degree``."""

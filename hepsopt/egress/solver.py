@@ -18,12 +18,12 @@ import numpy as np
 from .. import interrupt
 from ..errors import InfeasibleError, SolverError
 from ..ocp import linear_solver
+from ..ocp.follow import StartBook
 from ..ocp.multiphase import Mesh, NLPResult, Transcription
 from ..ocp.refine import (
     RefinementPass,
     TranscriptionCache,
     after_retry,
-    retried,
     solve_refined,
 )
 from ..ocp.replay import IntervalIntegrator
@@ -100,7 +100,8 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
     def solve(self, vehicle: Vehicle, problem: Problem | None = None, warm: bool = False, verify: bool = True,
               refine: bool = True, start: SolveResult | None = None, envelope: bool | None = None,
               guess: Solution | None = None,
-              on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None) -> SolveResult:
+              on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None,
+              follow: SolveResult | None = None) -> SolveResult:
         """Solve at a vehicle and problem parameter values (the NLP is built on the first call).
 
         By default every call starts like ``hepsopt solve``, from the full-envelope law, so its answer
@@ -115,15 +116,22 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         (with the binding limit) or :class:`SolverError`; Ctrl-C raises :class:`KeyboardInterrupt`,
         never a solver failure (:func:`hepsopt.interrupt.guard`). ``on_outputs``: called with the optimal
         solution's output series (:attr:`SolveResult.outputs`) as soon as they exist, before the
-        verification (``solve`` starts drawing its figures there).
+        verification (``solve`` starts drawing its figures there). ``follow``: a neighbouring point's result (of
+        this solver) to follow: this point is solved as a cold solve is, from its own envelope law and through its
+        own refinement, but each NLP starts from ``follow``'s NLP on the same mesh where it ran one
+        (:class:`hepsopt.ocp.follow.StartBook`; a sweep's ``--warm-start``). The twins of the winding limit and of a
+        free slip switch solve cold.
         """
         with interrupt.guard():
-            return self._solve(vehicle, problem, warm, verify, refine, start, envelope, guess, on_outputs)
+            return self._solve(vehicle, problem, warm, verify, refine, start, envelope, guess, on_outputs,
+                               follow=follow)
 
     def _solve(self, vehicle: Vehicle, problem: Problem | None, warm: bool, verify: bool, refine: bool,
                start: SolveResult | None, envelope: bool | None, guess: Solution | None = None,
-               on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None) -> SolveResult:
+               on_outputs: Callable[[list[dict[str, np.ndarray]]], None] | None = None, *,
+               follow: SolveResult | None = None) -> SolveResult:
         problem = problem or self.problem
+        book = StartBook(follow.extras.get("start_book") if follow is not None else None)
         p = parameter_vector(vehicle, problem)
         timing = {"build_s": 0.0, "solve_s": 0.0, "guess_s": 0.0, "verify_s": 0.0, "refine_s": 0.0,
                   "iterations": 0}
@@ -186,7 +194,7 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
                 self.transcription = self.transcription.on(self._aligned_meshes(run, p))
         r_final, r_homotopy = self.regularization_weights(problem)
         self.transcription = self.transcription.with_regularization(r_homotopy)
-        res, run = self._first_solve(p, start, run, timing, guess)
+        res, run = self._first_solve(p, start, run, timing, guess, book)
         if not res.success:
             run = run if run is not None else self.envelope(p)
             if run.stalled:
@@ -205,10 +213,11 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         t1 = time.perf_counter()
         if refine:
             assert self.transcription is not None
-            final_tr, res, passes = self._refined(self.transcription, res, p, problem)
+            final_tr, res, passes = self._refined(self.transcription, res, p, problem, book=book)
         if r_homotopy != r_final:  # the homotopy's last step: the problem's own regularisation on the final mesh
             assert final_tr is not None
-            final_tr, res, passes = self._lower_regularization(final_tr, res, p, problem, passes, r_final, refine)
+            final_tr, res, passes = self._lower_regularization(final_tr, res, p, problem, passes, r_final, refine,
+                                                               book)
         if passes:
             later = passes[1:]
             timing["build_s"] += sum(ps.build_s for ps in later)
@@ -216,8 +225,10 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
             timing["iterations"] += sum(ps.iterations for ps in later)
             timing["refine_s"] = time.perf_counter() - t1 - sum(ps.build_s + ps.solve_s for ps in later)
             col_err = passes[-1].max_error
-        return self._finish(vehicle, problem, p, res, res.solution, run, passes, timing, col_err, final_tr, base,
-                            verify, on_outputs, t_start)
+        result = self._finish(vehicle, problem, p, res, res.solution, run, passes, timing, col_err, final_tr, base,
+                              verify, on_outputs, t_start, {"start_book": book})
+        book.neighbour = None  # its starts are taken: a sweep's chain of books would otherwise keep every point alive
+        return result
 
     def _finish(self, vehicle: Vehicle, problem: Problem, p: np.ndarray, res: NLPResult, sol: Solution,
                 run: EnvelopeRun | None, passes: list[RefinementPass], timing: dict[str, Any], col_err: float,
@@ -261,7 +272,7 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         return result
 
     def _lower_regularization(self, tr: Transcription, res: NLPResult, p: np.ndarray, problem: Problem,
-                              passes: list[RefinementPass], weight: float, refine: bool
+                              passes: list[RefinementPass], weight: float, refine: bool, book: StartBook | None = None
                               ) -> tuple[Transcription, NLPResult, list[RefinementPass]]:
         """The homotopy's last step: the solution ``res`` of ``tr`` (solved at the homotopy's regularisation) solved
         again at the problem's own ``weight``, from its variables and multipliers (IPOPT's warm start; a failed
@@ -275,16 +286,18 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
                               f"retry from the primal point: {out.status}")
         if not out.success:
             raise SolverError(f"IPOPT did not converge when the regularisation was lowered to {weight:g}: {out.status}")
+        if book is not None:
+            book.record(low, out)
         if not passes:  # no refinement: the first solve is pass 0
             passes = [RefinementPass(0, [m.intervals for m in tr.meshes], float("nan"), [], res.iterations,
                                      res.status, 0.0, res.solve_s, regularization=tr.regularization)]
-        final_tr, out, more = self._refined(low, out, p, problem, refine)
+        final_tr, out, more = self._refined(low, out, p, problem, refine, book)
         for k, ps in enumerate(more):
             ps.index = len(passes) + k
         return final_tr, out, [*passes, *more]
 
-    def _refined(self, tr: Transcription, res: NLPResult, p: np.ndarray, problem: Problem, refine: bool = True
-                 ) -> tuple[Transcription, NLPResult, list[RefinementPass]]:
+    def _refined(self, tr: Transcription, res: NLPResult, p: np.ndarray, problem: Problem, refine: bool = True,
+                 book: StartBook | None = None) -> tuple[Transcription, NLPResult, list[RefinementPass]]:
         """``res`` (solved on ``tr``) refined by the problem's ``[mesh]`` (:func:`solve_refined`; without ``refine``
         only its collocation error measured, as one pass): the final transcription, its result and the passes.
         Raises :class:`SolverError` if a pass fails."""
@@ -294,7 +307,7 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
             max_passes=int(mesh_cfg["max_passes"]) if refine else 0, max_intervals=int(mesh_cfg["max_intervals"]),
             ipopt_options=self._ipopt(), transcription=tr, result=res, cache=self._cache,
             corner_resolution=float(mesh_cfg["corner_resolution"]) if refine else 0.0,
-            limit_tolerance=float(mesh_cfg["limit_tolerance"]) if refine else 0.0)
+            limit_tolerance=float(mesh_cfg["limit_tolerance"]) if refine else 0.0, book=book)
         if not res.success:
             raise SolverError(f"IPOPT did not converge on the refined mesh: {res.status}")
         return final_tr, res, passes
@@ -307,32 +320,6 @@ class EgressSolver(FormulationMixin, EnvelopeMixin, VerifyMixin, SplitMixin):
         if self.transcription is not None:
             self.transcription = self.transcription.with_scales(
                 [egress_phases.phase_scales(t, mag) for t, mag in self._scales], self._objective_scale)
-
-    def _first_solve(self, p: np.ndarray, start: SolveResult | None, run: EnvelopeRun | None,
-                     timing: dict[str, float], trajectory: Solution | None = None
-                     ) -> tuple[NLPResult, EnvelopeRun | None]:
-        """Solve on the current NLP from ``trajectory``, ``start`` or the envelope law; if a warm start fails,
-        retry cold from the envelope law. Returns the result and the envelope run (if one was simulated)."""
-        assert self.transcription is not None
-        if trajectory is not None:
-            guess, warm_from = trajectory, None
-        else:
-            guess, warm_from = self._start_guess(start, p, run)
-        res = self.transcription.solve(p, guess, warm_from=warm_from,
-                                       primal=start is not None or trajectory is not None)
-        timing["solve_s"] += res.solve_s
-        timing["iterations"] += res.iterations
-        if not res.success and start is not None:
-            run = run if run is not None else self.envelope(p)
-            if not run.stalled:
-                guess, _ = self._start_guess(None, p, run)
-                failed = res
-                res = self.transcription.solve(p, guess)
-                res.attempts = [*failed.attempts,
-                                *retried(res.attempts, f"retry cold from the envelope law: {failed.status}")]
-                timing["solve_s"] += res.solve_s
-                timing["iterations"] += res.iterations
-        return res, run
 
     def _build(self, meshes: list[Mesh]) -> float:
         """Build the NLP on ``meshes``; returns the seconds it took."""

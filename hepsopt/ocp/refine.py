@@ -15,12 +15,16 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .collocation import lagrange_basis
 from .multiphase import Mesh, MultiphaseOCP, NLPResult, Phase, Transcription
 from .solution import PhaseSolution, Solution
+
+if TYPE_CHECKING:
+    from .follow import StartBook
 
 
 @functools.lru_cache(maxsize=16)
@@ -245,7 +249,7 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
                   tol: float = 1e-6, max_passes: int = 6, max_intervals: int = 120,
                   ipopt_options: dict | None = None, transcription: Transcription | None = None,
                   result: NLPResult | None = None, cache: TranscriptionCache | None = None,
-                  corner_resolution: float = 0.0, limit_tolerance: float = 0.0,
+                  corner_resolution: float = 0.0, limit_tolerance: float = 0.0, book: StartBook | None = None,
                   ) -> tuple[Transcription, NLPResult, list[RefinementPass], list[np.ndarray]]:
     """Solve, estimate the collocation error, refine and re-solve until the error is below ``tol``.
 
@@ -266,7 +270,8 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
     on the solutions, so the same problem at the same parameters refines the same way whatever the start
     (where the NLP has one optimum). Returns the final transcription (its solver reusable), the final
     result, the passes and the final interval errors. Stops early if a solve fails (the caller inspects
-    ``result.success``).
+    ``result.success``). ``book``: record every pass's NLP there, and start each new mesh from its neighbour's
+    NLP on that mesh where it has one (:meth:`StartBook.start`; a failed start solved once more the default way).
     """
     passes: list[RefinementPass] = []
     if cache is None:  # a cache for this call only: every new mesh is built
@@ -300,13 +305,24 @@ def solve_refined(ocp: MultiphaseOCP, meshes: list[Mesh], params: np.ndarray, gu
         # the point's scales and regularisation weight, not the cache's
         current = scaled.with_scales(current.scales, current.objective_scale).with_regularization(
             current.regularization)
-        result = current.solve(params, previous)
+        start = book.start(current) if book is not None else None
+        if start is not None:
+            result = current.solve(params, None, warm_from=start)
+            if result.success:
+                book.followed += 1  # type: ignore[union-attr]
+            else:
+                result = after_retry(result, current.solve(params, previous),
+                                     f"retry from the previous pass: {result.status}")
+        else:
+            result = current.solve(params, previous)
         if not result.success:
             # IPOPT's path from a start this close to the optimum is fragile (a difference of 1e-9 in the
             # start decides between 48 iterations and its restoration phase failing): once more, unscaled
             failed = result
             result = after_retry(failed, current.solve(params, previous, mode="unscaled"),
                                  f"retry unscaled: {failed.status}")
+        if book is not None:
+            book.record(current, result)
     return current, result, passes, errs
 
 
