@@ -56,9 +56,10 @@ def _results(folder: str) -> dict[tuple[str, ...], dict[str, str]]:
 
 def warm_vs_cold(name: str, points: int, workers: int) -> list[dict[str, float]]:
     """The same sweep twice in one run: every point from its own envelope law (the default, ``cold``), and
-    each from the nearest point its worker solved (``--warm-start``). Per mode: points/s of wall time, IPOPT
-    iterations per solved point, the share of points whose warm start failed and was solved cold again (the
-    fallback), and the warm answers' agreement with the cold ones (within 1e-7 relative; the worst)."""
+    each following the nearest point its worker solved (``--warm-start``). Per mode: points/s of wall time, IPOPT
+    iterations per solved point, the share of points with a start from the neighbour that failed and was solved
+    the cold way (the fallback), and the warm answers' agreement with the cold ones (within 1e-7 relative; the
+    worst)."""
     out, rows = [], {}
     for warm in (False, True):
         with tempfile.TemporaryDirectory() as folder:
@@ -68,7 +69,8 @@ def warm_vs_cold(name: str, points: int, workers: int) -> list[dict[str, float]]
             wall = time.perf_counter() - t0
             rows[warm] = _results(folder)
         solved = [r for r in rows[warm].values() if r["status"] == "optimal"]
-        fallbacks = sum("retry cold from the envelope law" in r.get("retries", "") for r in solved)
+        fallbacks = sum("retry cold from the envelope law" in r.get("retries", "")
+                        or "retry from the previous pass" in r.get("retries", "") for r in solved)
         out.append({"warm": warm, "rate": rep.done / wall,
                     "iterations": statistics.mean(float(r["iterations"]) for r in solved) if solved else math.nan,
                     "fallbacks": fallbacks / max(len(solved), 1)})
@@ -83,7 +85,7 @@ def warm_vs_cold(name: str, points: int, workers: int) -> list[dict[str, float]]
 def print_warm_vs_cold(problems: list[str], points: int, workers: int = 2) -> None:
     """Issue 30's side-by-side: each sweep cold and warm-started in one run (kernel cache as the caller set)."""
     print(f"\nthe same {points}-point sweep on {workers} workers, each point cold (its own envelope law) and "
-          "warm-started from its worker's nearest solved point (--warm-start)")
+          "following its worker's nearest solved point (--warm-start: each NLP from that one's on the same mesh)")
     print(f"{'problem':<18} {'start':>5} {'points/s':>9} {'it./point':>10} {'fallbacks':>10} "
           f"{'within 1e-7 of cold':>20} {'worst rel.':>11}")
     for name in problems:
