@@ -509,7 +509,7 @@ def test_the_bisection_steps_around_a_solver_failure(monkeypatch):
 
     calls = []
 
-    def oracle(config, point):  # feasible from mu = 0.3 on; the solver fails at the first midpoint
+    def oracle(config, point, factors=None):  # feasible from mu = 0.3 on; the solver fails at the first midpoint
         mu = point["friction"]
         calls.append(mu)
         if math.isclose(mu, 0.5 * (0.1 + 0.9)):
@@ -520,7 +520,7 @@ def test_the_bisection_steps_around_a_solver_failure(monkeypatch):
     row = boundary.least_friction(None, 10.0, None, [0.9], [0.1], (0.1, 0.9), tol=0.005)
     assert row["friction_min"] == pytest.approx(0.3, abs=0.005) and row["friction_min"] >= 0.3
     assert "solver failure skipped at mu = 0.5" in row["status"] and calls[1] == pytest.approx(0.58)
-    monkeypatch.setattr(boundary, "feasible_at", lambda c, p: (_ for _ in ()).throw(SolverError("always")))
+    monkeypatch.setattr(boundary, "feasible_at", lambda c, p, f=None: (_ for _ in ()).throw(SolverError("always")))
     row = boundary.least_friction(None, 10.0, None, [0.9], [0.1], (0.1, 0.9))
     assert row["friction_min"] is None and row["status"].startswith("not found: the solver failed")
 

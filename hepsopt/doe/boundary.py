@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import HepsoptError, InputError, SolverError
 from ..vehicle import FIELDS
-from .designs import point_key
+from .designs import Factor, normalised, point_key
 from .executors import drain
 from .point import SUCCESS, SweepConfig, run_point
 from .progress import Progress
@@ -22,9 +22,13 @@ BOUNDARY_ANGLES = 5
 BOUNDARY_GROUPS = 3
 
 
-def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
-    """Whether the problem has a solution at ``point`` (in this process, on the worker's built NLPs)."""
-    coords = [point["slipway_angle_deg"] / 45.0, point["friction"] / 1.5]
+def feasible_at(config: SweepConfig, point: dict[str, float], factors: list[Factor] | None = None) -> bool:
+    """Whether the problem has a solution at ``point`` (in this process, on the worker's built NLPs). ``factors``:
+    the sweep's, whose normalised coordinates the point then takes, so that with ``--warm-start`` it follows the
+    nearest point the worker solved, the sweep's points and the bisections' alike (without: the angle over 45 deg
+    and the friction over 1.5)."""
+    coords = (normalised(point, factors).tolist() if factors
+              else [point["slipway_angle_deg"] / 45.0, point["friction"] / 1.5])
     res = run_point(config, point, coords)
     if res.status == "invalid":
         raise InputError(res.message)
@@ -34,7 +38,8 @@ def feasible_at(config: SweepConfig, point: dict[str, float]) -> bool:
 
 
 def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float],
-                   bad: list[float], sweep_range: tuple[float, float], tol: float = 0.005) -> dict[str, Any]:
+                   bad: list[float], sweep_range: tuple[float, float], tol: float = 0.005,
+                   factors: list[Factor] | None = None) -> dict[str, Any]:
     """The least tyre-ground friction that lets the vehicle climb at ``angle`` (and ``group``), by bisection:
     one task of a sweep's boundary (in a worker process, on its built NLPs). Never raises for a known failure
     (the row says why it has no value); Ctrl-C raises :class:`KeyboardInterrupt`.
@@ -43,11 +48,12 @@ def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] |
     and the greatest infeasible one below it (a solver failure inside it is stepped around: the point a
     tenth of the bracket up or down decides instead); without them it is the swept range ``sweep_range``, widened to
     the friction's allowed range (0.05 to 1.5) where the answer lies outside. ``tol``: the bracket's final width.
+    ``factors``: the sweep's (:func:`feasible_at`).
     """
     row = {"slipway_angle_deg": angle, "group_value": group[1] if group else None, "friction_min": None,
            "status": "", "evaluations": 0}
     try:
-        out = _bisect(config, angle, group, sorted(ok), sorted(bad), sweep_range, tol, row)
+        out = _bisect(config, angle, group, sorted(ok), sorted(bad), sweep_range, tol, row, factors)
     except HepsoptError as exc:
         return {**row, "status": f"not found: {exc}"}
     above = [b for b in bad if out["friction_min"] is not None and b > out["friction_min"]]
@@ -58,7 +64,8 @@ def least_friction(config: SweepConfig, angle: float, group: tuple[str, float] |
 
 
 def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, ok: list[float], bad: list[float],
-            sweep_range: tuple[float, float], tol: float, row: dict[str, Any]) -> dict[str, Any]:
+            sweep_range: tuple[float, float], tol: float, row: dict[str, Any], factors: list[Factor] | None = None
+            ) -> dict[str, Any]:
     spec = FIELDS["friction"]
     base = {"slipway_angle_deg": angle}
     if group is not None:
@@ -66,7 +73,7 @@ def _bisect(config: SweepConfig, angle: float, group: tuple[str, float] | None, 
 
     def feasible(mu: float) -> bool:
         row["evaluations"] += 1
-        return feasible_at(config, {**base, "friction": mu})
+        return feasible_at(config, {**base, "friction": mu}, factors)
 
     hi = ok[0] if ok else None
     lo = max((b for b in bad if hi is None or b < hi), default=None)
@@ -167,7 +174,7 @@ def compute_boundary(spec: SweepSpec, out: str | Path, workers: int = 1, schedul
                     and (group is None or math.isclose(r[group[0]], group[1]))]
             ok = [r["friction"] for r in here if r["status"] in SUCCESS]
             bad = [r["friction"] for r in here if r["status"] == "infeasible"]
-            tasks.append((spec.config, angle, group, ok, bad, (friction.low, friction.high)))
+            tasks.append((spec.config, angle, group, ok, bad, (friction.low, friction.high), 0.005, spec.factors))
         bar = Progress(len(plan), len(plan) - len(tasks), noun="boundary bisections", bad="not found") \
             if progress and tasks else None
 
