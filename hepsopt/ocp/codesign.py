@@ -84,8 +84,10 @@ class CoDesignNLP:
 
     ``objective(z, m) -> f`` and ``constraints(z, m) -> c`` (its bounds are given at each solve, so an
     epsilon-constraint sweep re-solves one built NLP); ``m`` stacks every scenario's Mayer value.
-    The scenarios' fixed parameters ``q``, their interval fractions and scales, and the objective's
-    scale are NLP parameters.
+    The scenarios' fixed parameters ``q``, their interval fractions and scales, the objective's
+    scale and weights on the Mayer values added to the objective (``f + metric_weights . m``, zero by
+    default: a Pareto front's fastest end is this NLP with one time weighted, not a second NLP whose
+    Hessian takes 8-13 s to derive) are NLP parameters.
     """
 
     def __init__(self, design: DesignVariables, scenarios: list[Scenario], objective: ca.Function,
@@ -135,9 +137,10 @@ class CoDesignNLP:
         self.constraint_ub = np.full(self.n_design_rows, np.inf) if constraint_ub is None else np.asarray(
             constraint_ub, float)
         g_parts.append(c)
+        mw = ca.MX.sym("metric_weights", len(scenarios))
         osc = ca.MX.sym("objective_scale")
-        p_parts.append(osc)
-        f = objective(z, m) / osc + tie_break + regularization
+        p_parts += [mw, osc]
+        f = (objective(z, m) + ca.dot(mw, m)) / osc + tie_break + regularization
         self.w = ca.vertcat(*w_parts)
         self._lbw_parts, self._ubw_parts = lbw, ubw
         self.g = ca.vertcat(*g_parts)
@@ -154,8 +157,9 @@ class CoDesignNLP:
         return int(self.w.numel())
 
     def _solver(self, mode: str) -> ca.Function:
-        if mode not in self._solvers:
-            self._solvers[mode] = ipopt_solver("codesign", self._nlp, self.ipopt_options, mode)
+        if mode not in self._solvers:  # every mode's instance shares the first one's derivatives
+            sibling = next(iter(self._solvers.values()), None)
+            self._solvers[mode] = ipopt_solver("codesign", self._nlp, self.ipopt_options, mode, sibling=sibling)
         return self._solvers[mode]
 
     def _scales(self) -> list[tuple]:
@@ -175,13 +179,16 @@ class CoDesignNLP:
         sc[:self.design.n] = 1.0  # the design's bounds are scaled already
         return lo / sc, hi / sc
 
-    def nlp_parameters(self, q: list[np.ndarray], objective_scale: float) -> np.ndarray:
-        """The NLP parameter vector for the scenarios' fixed parameters ``q`` and an objective scale."""
+    def nlp_parameters(self, q: list[np.ndarray], objective_scale: float,
+                       metric_weights: np.ndarray | None = None) -> np.ndarray:
+        """The NLP parameter vector for the scenarios' fixed parameters ``q``, an objective scale and the
+        weights of the scenarios' Mayer values in the objective (default none)."""
         parts: list[np.ndarray] = []
         for sc, qi, scales in zip(self.scenarios, q, self._scales(), strict=True):
             parts += [np.asarray(qi, float).ravel(), *[m.fractions for m in sc.meshes], *scale_values(scales),
                       [float(sc.ocp.control_regularization), float(sc.ocp.objective_scale)]]
-        return np.concatenate([*parts, [float(objective_scale)]])
+        weights = np.zeros(len(self.scenarios)) if metric_weights is None else np.asarray(metric_weights, float)
+        return np.concatenate([*parts, weights, [float(objective_scale)]])
 
     def pack(self, z: np.ndarray, solutions: list[Solution]) -> np.ndarray:
         """The scaled NLP vector of a design and one (interpolated) solution per scenario."""
@@ -195,13 +202,15 @@ class CoDesignNLP:
     def solve(self, q: list[np.ndarray], z0: np.ndarray, solutions: list[Solution],
               constraint_lb: np.ndarray | None = None, constraint_ub: np.ndarray | None = None,
               objective_scale: float = 1.0, warm_from: CoDesignResult | None = None,
-              primal: bool = True) -> CoDesignResult:
+              primal: bool = True, metric_weights: np.ndarray | None = None) -> CoDesignResult:
         """Solve from a design and a solution per scenario (or warm from a result of this NLP, with its
-        multipliers). ``constraint_lb/ub``: the bounds of the design constraints (default: the NLP's)."""
+        multipliers). ``constraint_lb/ub``: the bounds of the design constraints (default: the NLP's);
+        ``metric_weights``: added to the objective times the Mayer values (the result's ``objective`` is
+        still the objective Function's alone)."""
         constraint_lb = self.constraint_lb if constraint_lb is None else constraint_lb
         constraint_ub = self.constraint_ub if constraint_ub is None else constraint_ub
         lo, hi = self.bounds()
-        p = self.nlp_parameters(q, objective_scale)
+        p = self.nlp_parameters(q, objective_scale, metric_weights)
         lbg = np.concatenate([*self.lbg_rows, np.asarray(constraint_lb, float)])
         ubg = np.concatenate([*self.ubg_rows, np.asarray(constraint_ub, float)])
         args: dict[str, Any] = {"p": p, "lbx": lo, "ubx": hi, "lbg": lbg, "ubg": ubg}

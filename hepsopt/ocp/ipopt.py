@@ -31,18 +31,24 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "wa
 
 
 def ipopt_solver(name: str, nlp: dict[str, Any], ipopt_options: dict[str, Any], mode: str,
-                 derivatives: dict[str, ca.Function] | None = None) -> ca.Function:
+                 derivatives: dict[str, ca.Function] | None = None, sibling: ca.Function | None = None
+                 ) -> ca.Function:
     """An IPOPT instance of ``nlp`` for a start ``mode``: ``cold``, ``primal`` (a good guess:
     :data:`PRIMAL_IPOPT`), ``warm`` (with multipliers: :data:`WARM_IPOPT`) or ``unscaled`` (the retry of a
     failed cold start: :data:`UNSCALED_IPOPT`). The KKT systems go to hepsopt's own LDL^T unless
     ``ipopt_options`` name a ``linear_solver`` (:mod:`hepsopt.ocp.linear_solver`), or the mode ends in
     :data:`MUMPS_FALLBACK` (:func:`run_ipopt`'s retry on MUMPS). ``derivatives``: IPOPT's
     ``grad_f``, ``jac_g`` and ``hess_lag`` (:func:`hepsopt.ocp.derivatives.derivative_functions`);
-    without them the NLP is expanded to SX and CasADi differentiates it."""
+    without them the NLP is expanded to SX and CasADi differentiates it, unless ``sibling`` (an instance of
+    the same ``nlp`` for another mode) gives its own: a second start mode of the co-design NLP then costs
+    about 1 s to build instead of the 8-10 s of deriving its Hessian again (issue 30)."""
     ipopt = ipopt_for_mode(ipopt_options, mode)
     opts: dict[str, Any] = {"ipopt": ipopt, "print_time": False, "error_on_fail": False, "expand": True}
     if derivatives is not None:
         opts.update(structured_options(derivatives))
+    elif sibling is not None:
+        opts.update({"grad_f": sibling.get_function("nlp_grad_f"), "jac_g": sibling.get_function("nlp_jac_g"),
+                     "hess_lag": sibling.get_function("nlp_hess_l")})
     return ca.nlpsol(name, "ipopt", nlp, opts)
 
 
