@@ -1,5 +1,6 @@
 """Sizing benchmarks: the CLI ``size`` of a sizing problem in a fresh process (wall time, co-design
-iterations and where the time goes), once plain and once with ``--pareto N``; ratios to the targets.
+iterations and where the time goes), once plain, once with ``--pareto N`` and once with ``--pareto N
+--warm-start`` (the front's IPOPT iterations side by side); ratios to the targets.
 
     python benchmarks/bench_size.py [--pareto 6] [sizing ...]
 
@@ -32,7 +33,8 @@ def run(name: str, extra: list[str]) -> dict:
             raise SystemExit(f"size {name} failed ({proc.returncode}): {proc.stderr.strip()}")
         data = json.loads((Path(tmp) / "sizing.json").read_text())
     return {"wall_s": wall, "iterations": data["iterations"], "timing": data["timing"],
-            "objective": data["objective"], "pareto_points": len(data["pareto"])}
+            "objective": data["objective"], "pareto_points": len(data["pareto"]),
+            "front_iterations": [p.get("iterations") for p in data["pareto"][1:]]}
 
 
 def main() -> None:
@@ -42,13 +44,15 @@ def main() -> None:
     args = ap.parse_args()
     print(f"{'sizing':<22} {'run':<10} {'wall s':>7} {'target':>7} {'ratio':>6} {'iters':>6}  where the time goes (s)")
     for name in args.sizings:
-        for label, extra, target in (("plain", [], TARGET_S),
-                                     (f"pareto {args.pareto}", ["--pareto", str(args.pareto)], TARGET_PARETO_S)):
+        front = ["--pareto", str(args.pareto)]
+        for label, extra, target in (("plain", [], TARGET_S), (f"pareto {args.pareto}", front, TARGET_PARETO_S),
+                                     ("  warm", [*front, "--warm-start"], TARGET_PARETO_S)):
             r = run(name, extra)
             t = r["timing"]
             parts = ", ".join(f"{k.removesuffix('_s')} {v:.1f}" for k, v in t.items() if k != "total_s")
             print(f"{name:<22} {label:<10} {r['wall_s']:>7.1f} {target:>7.0f} {r['wall_s'] / target:>6.2f} "
-                  f"{r['iterations']:>6}  {parts}; objective {r['objective']:.6g}")
+                  f"{r['iterations']:>6}  {parts}; objective {r['objective']:.6g}"
+                  + (f"; the front's iterations {r['front_iterations']}" if r["front_iterations"] else ""))
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -306,3 +307,43 @@ def test_pareto_front_is_monotone(tmp_path):
     # every point of the front is what its epsilon allowed: the time at (or below) its bound
     for p in front[1:]:
         assert p["time_s"] <= p["epsilon_s"] * (1 + 1e-6)
+
+
+@pytest.mark.slow
+def test_pareto_fast_end_and_the_warm_started_front(tmp_path):
+    """The front's fastest end is the built NLP with the time weighted in its objective (metric weights): from one
+    start, the same solve as a second NLP built with that weighted objective (the way it was found before), and
+    the front's fastest time within 1e-5 of it (the front starts from the last round's trajectories: the weighted
+    objective fixes the time only to about the root of IPOPT's tolerance). With warm_start the points from the
+    second interior one on start from their neighbour's multipliers: each within its epsilon and within 1e-4 of the
+    mass the primal starts give (on this slipway front they land on other optima 3e-5 and 6e-5 heavier;
+    docs/sizing.md); the default run started every point from the primal start."""
+    spec = load_sizing(str(_write(tmp_path / "front.toml", PARETO)))
+    sizer = Sizer(spec)
+    cold = sizer.run(pareto=5, grid=False)
+    assert [p["start"] for p in cold.pareto] == ["sized"] + ["neighbour (primal)"] * 3 + ["fastest design (primal)"]
+    transient = [r for r in spec.requirements if r.kind == "transient"]
+    results = [cold.resolves[r.name] for r in transient]
+    z = cold.codesign.design
+    nlp, _ = sizer.build(transient, results)
+    scale = sizer.objective_value(z, [r.final_time_s for r in results], transient) + 1e4 * results[0].final_time_s
+    by_weights = sizer.solve_design(nlp, transient, z, results, metric_weights=np.array([1e4]), scale=scale)
+    weighted = dataclasses.replace(spec, objective="weighted", time_weight_kg_per_s=1e4, weighted_requirement="slipway")
+    second = Sizer(weighted)
+    nlp2, _ = second.build(transient, results)
+    fast = second.solve_design(nlp2, transient, z, results)
+    assert fast.success and by_weights.success
+    t_fast = float(fast.metrics[0])
+    assert float(by_weights.metrics[0]) == pytest.approx(t_fast, rel=1e-9)
+    # the result's objective is the objective Function's alone (the mass), the weighted one is the second NLP's
+    assert by_weights.objective + 1e4 * t_fast == pytest.approx(fast.objective, rel=1e-9)
+    t_slow, eps_end = cold.pareto[0]["time_s"], cold.pareto[-1]["epsilon_s"]
+    assert (eps_end - 1e-3 * t_slow) / (1.0 - 1e-3) == pytest.approx(t_fast, rel=1e-5)
+
+    warm = Sizer(spec).run(pareto=5, grid=False, warm_start=True)
+    assert [p["start"] for p in warm.pareto] == ["sized", "neighbour (primal)", "neighbour (primal-dual)",
+                                                 "neighbour (primal-dual)", "fastest design (primal)"]
+    for a, b in zip(warm.pareto, cold.pareto, strict=True):
+        assert a["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        assert a["time_s"] <= a["epsilon_s"] * (1 + 1e-6) and a["epsilon_s"] == pytest.approx(b["epsilon_s"], rel=1e-9)
+        assert a["motor_mass_kg"] == pytest.approx(b["motor_mass_kg"], rel=1e-4)

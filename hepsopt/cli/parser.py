@@ -96,6 +96,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pareto", type=int, default=None, metavar="N",
                    help="also trace N points of motor mass against the pareto requirement's time")
     p.add_argument("--no-grid", action="store_true", help="skip the grid check of the sized design")
+    p.add_argument("--warm-start", action="store_true",
+                   help="the Pareto front's points start from their neighbour's multipliers too, and the grid "
+                        "check's solves follow the last one (fewer IPOPT iterations; some answers may then be other "
+                        "local optima, see docs/sizing.md)")
     p.add_argument("--no-swarm", action="store_true",
                    help="energy sizing: skip the swarm (differential evolution) and its cross-checks")
     p.add_argument("--out", help="output folder (default results/size/<name>/)")

@@ -21,8 +21,9 @@ def cmd_size_energy(args: argparse.Namespace) -> int:
     from ..hybrid.energy_sizing import size_range
     from ..hybrid.range_spec import load_range_sizing
 
-    if args.two_speed or args.pareto is not None:
-        raise InputError("--two-speed and --pareto size the motor: an energy sizing takes --no-swarm, --set, --model")
+    if args.two_speed or args.pareto is not None or args.warm_start:
+        raise InputError("--two-speed, --pareto and --warm-start size the motor: an energy sizing takes --no-swarm, "
+                         "--set, --model")
     spec = load_range_sizing(args.problem).with_values(_parse_sets(args.set))
     if args.model:
         spec = replace(spec, model=args.model)
@@ -50,7 +51,7 @@ def _size_compare(args: argparse.Namespace, spec: Any, model: str, out: Path) ->
     if args.pareto is not None:
         raise InputError("--pareto traces one topology's front: not with compare_drivetrains (size each with "
                          "drivetrain = ...)")
-    cmp = compare_drivetrains(spec, model, grid=not args.no_grid,
+    cmp = compare_drivetrains(spec, model, grid=not args.no_grid, warm_start=args.warm_start,
                               progress=lambda msg: print(f"size: {msg}", file=sys.stderr))
     for topology, res in cmp.results.items():
         sub, one = out / topology, cmp.sizers[topology].spec
@@ -87,7 +88,7 @@ def cmd_size(args: argparse.Namespace) -> int:
     if spec.compare_drivetrains:
         return _size_compare(args, spec, model, out)
     sizer = Sizer(spec, model)
-    res = sizer.run(pareto=args.pareto or 0, grid=not args.no_grid,
+    res = sizer.run(pareto=args.pareto or 0, grid=not args.no_grid, warm_start=args.warm_start,
                     progress=lambda msg: print(f"size: {msg}", file=sys.stderr))
     paths = write_sizing(res, spec, model, out)  # written whatever the status: nothing computed is lost
     if res.status != "optimal":

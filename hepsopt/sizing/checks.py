@@ -133,16 +133,21 @@ class ChecksMixin:
                 if float(value) < -1e-9:
                     return False, owner
         for k, req in enumerate(transient):
+            # with --warm-start, each requirement's solve follows its last one (the sized design's re-solve first)
+            follow = self.resolved.get(req.name) if self.warm_start else None
             try:
                 self._solver(req).check_geometry(self.vehicle(z, req), req.problem)
                 try:
-                    r = self.resolve(req, z)
+                    r = self.resolve(req, z, follow=follow)
                 except (InfeasibleError, SolverError):
                     if guesses is None:
                         raise
                     r = self.resolve(req, z, guesses[k])
             except (InfeasibleError, SolverError, InputError) as exc:
                 return False, f"{req.name}: {exc}"
+            self.resolved[req.name] = r
+            book = r.extras.get("start_book")
+            self.solve_log.append((book.followed, book.solved) if book is not None else (0, 0))
             if r.final_time_s > self.limit(req) * (1.0 + 1e-6):
                 return False, f"{req.name} ({r.final_time_s:.4g} s)"
         return True, ""
@@ -172,6 +177,7 @@ class ChecksMixin:
             cands.append((f, zz))
         cands.sort(key=lambda c: c[0])
         evaluated, best, best_z, reasons = 0, math.inf, None, {}
+        self.solve_log = []
         for f, zz in cands:
             f_true = f
             evaluated += 1
@@ -179,7 +185,8 @@ class ChecksMixin:
             if ok:
                 if self.spec.objective == "weighted":
                     k = [r.name for r in transient].index(self.spec.weighted_requirement)
-                    f_true = f + self.spec.time_weight_kg_per_s * self.resolve(transient[k], zz).final_time_s
+                    # the time feasible() just solved at this design
+                    f_true = f + self.spec.time_weight_kg_per_s * self.resolved[transient[k].name].final_time_s
                 best, best_z = f_true, zz
                 if self.spec.objective != "weighted":
                     break
@@ -191,7 +198,9 @@ class ChecksMixin:
                 "best_objective": best, "best_design": dict(zip(self.names, map(float, best_z), strict=True))
                 if best_z is not None else None, "sized_objective": objective,
                 "sized_no_worse": bool(objective <= best + 1e-6 * max(abs(best), 1.0)) if math.isfinite(best)
-                else True, "infeasible_by": reasons}
+                else True, "infeasible_by": reasons, "transient_solves": len(self.solve_log),
+                # with warm_start: how many of those solves' NLPs started from the last solve's (and how many ran)
+                "nlps_from_neighbour": sum(f for f, _ in self.solve_log), "nlps": sum(n for _, n in self.solve_log)}
 
     # --- failure as information -------------------------------------------------------------------
     def diagnose(self, transient: list[Requirement], results: list[SolveResult], z0: np.ndarray) -> str:

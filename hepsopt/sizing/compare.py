@@ -81,14 +81,15 @@ class DrivetrainComparison:
 
 
 def compare_drivetrains(spec: SizingSpec, model: str | None = None, grid: bool = True,
-                        progress: Any = None) -> DrivetrainComparison:
+                        progress: Any = None, warm_start: bool = False) -> DrivetrainComparison:
     """Size ``spec`` once per topology of its ``compare_drivetrains`` (each result as :func:`hepsopt.sizing.size`
-    gives it) and compare them."""
+    gives it; ``warm_start`` as :meth:`Sizer.run`'s) and compare them."""
     say = progress or (lambda _msg: None)
     results: dict[str, SizingResult] = {}
     sizers: dict[str, Sizer] = {}
     for topology in spec.compare_drivetrains:
         one = dataclasses.replace(spec, drivetrain=topology, compare_drivetrains=(), name=f"{spec.name}_{topology}")
         sizers[topology] = Sizer(one, model)
-        results[topology] = sizers[topology].run(grid=grid, progress=lambda m, t=topology: say(f"{t}: {m}"))
+        results[topology] = sizers[topology].run(grid=grid, warm_start=warm_start,
+                                                 progress=lambda m, t=topology: say(f"{t}: {m}"))
     return DrivetrainComparison(spec, results, sizers)

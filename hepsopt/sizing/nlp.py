@@ -105,11 +105,13 @@ class CoDesignMixin:
             self._solvers[req.name] = EgressSolver(req.problem, self.options)
         return self._solvers[req.name]
 
-    def resolve(self, req: Requirement, z: np.ndarray, guess: Solution | None = None) -> SolveResult:
+    def resolve(self, req: Requirement, z: np.ndarray, guess: Solution | None = None,
+                follow: SolveResult | None = None) -> SolveResult:
         """The ordinary minimum-time solve (refined and verified) of a transient requirement at design ``z``,
         from the envelope law or from ``guess`` (a trajectory of the co-design: near the edge of feasibility
-        the optimal control climbs where the envelope law stalls)."""
-        return self._solver(req).solve(self.vehicle(z, req), req.problem, guess=guess)
+        the optimal control climbs where the envelope law stalls). ``follow``: a solve of the same requirement
+        at a neighbouring design whose NLPs this one's start from (``EgressSolver.solve``'s ``follow``)."""
+        return self._solver(req).solve(self.vehicle(z, req), req.problem, guess=guess, follow=follow)
 
     def _guess(self, transient: list[Requirement]) -> tuple[np.ndarray, list[SolveResult]]:
         """Solve every transient requirement at the start design, else at the most capable one (every
@@ -230,12 +232,14 @@ class CoDesignMixin:
 
     def solve_design(self, nlp: CoDesignNLP, transient: list[Requirement], z0: np.ndarray,
                      results: list[SolveResult], upper_override: dict[int, float] | None = None,
-                     warm_from: CoDesignResult | None = None, scale: float | None = None) -> CoDesignResult:
-        """Solve the co-design NLP from a design and a solution per scenario (or warm from a result)."""
+                     warm_from: CoDesignResult | None = None, scale: float | None = None,
+                     metric_weights: np.ndarray | None = None) -> CoDesignResult:
+        """Solve the co-design NLP from a design and a solution per scenario (or warm from a result);
+        ``metric_weights``: kg/s on each transient requirement's time, added to the objective."""
         hi = nlp.constraint_ub.copy()
         for i, v in (upper_override or {}).items():
             hi[i] = v
         f0 = scale if scale is not None else max(abs(self.objective_value(
             z0, [r.final_time_s for r in results], transient)), 1e-3)
         return nlp.solve(self._q(transient), z0, [r.solution for r in results], nlp.constraint_lb, hi, f0,
-                         warm_from=warm_from)
+                         warm_from=warm_from, metric_weights=metric_weights)

@@ -42,7 +42,8 @@ def sizing_dict(res: SizingResult, spec: SizingSpec, model: str) -> dict[str, An
         "verification": {k: json_number(v) if not isinstance(v, dict) else {kk: json_number(vv) for kk, vv in v.items()}
                          for k, v in res.verification.items()},
         "grid_check": {k: json_number(v) for k, v in res.grid.items()} if res.grid else {},
-        "pareto": res.pareto, "diagnosis": res.diagnosis, "timing": res.timing, "iterations": res.iterations,
+        "warm_start": res.warm_start, "pareto": res.pareto, "diagnosis": res.diagnosis, "timing": res.timing,
+        "iterations": res.iterations,
         "linear_solver": {"codesign": res.solver,
                           "resolves": {name: r.solver for name, r in res.resolves.items()}},
         "mass_model": spec.mass_model, "two_speed": spec.two_speed, "model": model,

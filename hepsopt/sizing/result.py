@@ -71,3 +71,5 @@ class SizingResult:
     #: the co-design rounds' linear solvers and retries (:func:`hepsopt.ocp.linear_solver.record`, one
     #: "pass" a round); each re-solve's own record is in ``resolves``
     solver: dict[str, Any] = field(default_factory=dict)
+    #: ``size --warm-start``: the front's points from their neighbour's multipliers, the grid's solves followed
+    warm_start: bool = False

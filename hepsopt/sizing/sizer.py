@@ -64,14 +64,24 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
         self.start = np.array([b.start for b in spec.design])
         self.eps = 1e-3
         self._solvers: dict[str, EgressSolver] = {}
+        self.warm_start = False
+        self.resolved: dict[str, SolveResult] = {}
+        #: the grid check's transient solves: (NLPs started from the followed solve's, NLPs run) each
+        self.solve_log: list[tuple[int, int]] = []
         self.base_motor_mass_kg = float(self.motor_mass(self.start * 0.0, at_base=True))
 
     # --- the whole sizing ---------------------------------------------------------------------------
-    def run(self, pareto: int = 0, grid: bool = True, progress: Any = None) -> SizingResult:
-        """Size, verify, check on a grid and (``pareto`` > 1) trace the front; see the module docstring."""
+    def run(self, pareto: int = 0, grid: bool = True, progress: Any = None, warm_start: bool = False
+            ) -> SizingResult:
+        """Size, verify, check on a grid and (``pareto`` > 1) trace the front; see the module docstring.
+        ``warm_start`` (``size --warm-start``): the front's points from the second on start from their
+        neighbour's multipliers too, and the grid's solves follow the last solve of the same requirement
+        (fewer IPOPT iterations; on a non-convex NLP some answers may be other local optima: docs/sizing.md)."""
         self._rounds: list[list[dict[str, Any]]] = []
+        self.warm_start = warm_start
         result = self._run(pareto, grid, progress)
         result.solver = linear_solver.record(self._rounds)
+        result.warm_start = warm_start
         return result
 
     def _run(self, pareto: int, grid: bool, progress: Any) -> SizingResult:
@@ -155,6 +165,8 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
                            motor_mass_kg=float(self.motor_mass(z)), packaged_motor_mass_kg=self.base_motor_mass_kg,
                            codesign=res, drivetrain=self.options.drivetrain,
                            drivetrain_mass_kg=float(self.drivetrain_mass(z)), motors=self.machines(z))
+        #: the last ordinary solve of each transient requirement (the grid check's follow it with warm_start)
+        self.resolved = {r.name: s for r, s in zip(transient, results, strict=True)}
         if grid:
             t3 = time.perf_counter()
             out.grid = self.grid_check(z, res.objective, transient, [r.solution for r in results])
@@ -176,27 +188,42 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
         name = self.spec.pareto_requirement
         k = [r.name for r in transient].index(name)
         t_slow = float(best.metrics[k])
-        # the fastest end: minimise the time alone (a second NLP with that objective)
-        saved = self.spec
-        self.spec = dataclasses.replace(saved, objective="weighted", time_weight_kg_per_s=1e4,
-                                        weighted_requirement=name)
-        try:
-            fast_nlp, _ = self.build(transient, results)
-            fast = self.solve_design(fast_nlp, transient, best.design, results)
-        finally:
-            self.spec = saved
+        # the fastest end: the time weighted 1e4 kg/s in the same NLP's objective (its metric weights)
+        weights = np.zeros(len(transient))
+        weights[k] = 1e4
+        fast_scale = max(abs(self.objective_value(best.design, [r.final_time_s for r in results], transient)
+                             + 1e4 * results[k].final_time_s), 1e-3)
+        fast = self.solve_design(nlp, transient, best.design, results, metric_weights=weights, scale=fast_scale)
         t_fast = float(fast.metrics[k]) if fast.success else t_slow
-        front = [{"time_s": t_slow, "motor_mass_kg": float(self.motor_mass(best.design)), "status": best.status,
-                  "design": dict(zip(self.names, map(float, best.design), strict=True)), "epsilon_s": math.inf}]
+
+        def point(r: CoDesignResult, eps: float, start: str) -> dict[str, Any]:
+            return {"time_s": float(r.metrics[k]), "motor_mass_kg": float(self.motor_mass(r.design)),
+                    "status": r.status, "design": dict(zip(self.names, map(float, r.design), strict=True)),
+                    "epsilon_s": eps, "iterations": r.iterations, "start": start}
+
+        front = [point(best, math.inf, "sized")]
         row = owners.index(name)
         prev = best
         prev_solutions = [dataclasses.replace(r, solution=sol) for r, sol in zip(results, best.solutions, strict=True)]
+        # with warm_start, one objective scale along the front, so that a neighbour's multipliers fit the next NLP
+        scale = max(abs(self.objective_value(best.design, [r.final_time_s for r in results], transient)), 1e-3)
         for eps_t in np.linspace(t_slow, t_fast, points)[1:-1]:
-            # each point from its neighbour: its design and trajectories as the (primal) start
-            r = self.solve_design(nlp, transient, prev.design, prev_solutions, upper_override={row: float(eps_t)})
-            front.append({"time_s": float(r.metrics[k]), "motor_mass_kg": float(self.motor_mass(r.design)),
-                          "status": r.status, "design": dict(zip(self.names, map(float, r.design), strict=True)),
-                          "epsilon_s": float(eps_t)})
+            # each point from its neighbour: its design and trajectories (the primal start) and, with warm_start, from
+            # the second point on (where the time row binds) its multipliers, at the one scale: IPOPT's warm start.
+            # size_egress_motor's front: 26, 18, 16 iterations against 69, 67, 74, the same masses within 1e-9; the
+            # slipway front of tests/test_sizing.py: 53 and 75 against 47 and 32, on other optima 3e-5 and 6e-5
+            # heavier (wider bound pushes kept the optimum, not the count); from the sized design, where the row is
+            # slack, 391 against 78. A warm start that fails is solved again from the primal start.
+            warm = prev if prev is not best and self.warm_start else None
+            r = self.solve_design(nlp, transient, prev.design, prev_solutions, upper_override={row: float(eps_t)},
+                                  warm_from=warm, scale=None if warm is None else scale)
+            start = "neighbour (primal)" if warm is None else "neighbour (primal-dual)"
+            if warm is not None and not r.success:
+                failed = r.iterations
+                r = self.solve_design(nlp, transient, prev.design, prev_solutions, upper_override={row: float(eps_t)})
+                r.iterations += failed
+                start = "neighbour (primal), after a failed primal-dual start"
+            front.append(point(r, float(eps_t), start))
             if r.success:
                 prev = r
                 prev_solutions = [dataclasses.replace(s, solution=sol) for s, sol in zip(results, r.solutions,
@@ -208,18 +235,17 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
         fast_solutions = [dataclasses.replace(s, solution=sol) for s, sol in zip(results, fast.solutions, strict=True)]
         end = self.solve_design(nlp, transient, fast.design, fast_solutions, upper_override={row: eps_t}) if (
             fast.success) else fast
+        start = "fastest design (primal)"
         if not end.success:
-            end, eps_t = fast, t_fast
-        front.append({"time_s": float(end.metrics[k]), "motor_mass_kg": float(self.motor_mass(end.design)),
-                      "status": end.status, "design": dict(zip(self.names, map(float, end.design), strict=True)),
-                      "epsilon_s": eps_t})
+            end, eps_t, start = fast, t_fast, "fastest design itself"
+        front.append(point(end, eps_t, start))
         return front
 
 
 def size(spec: SizingSpec, model: str | None = None, pareto: int = 0, grid: bool = True,
-         progress: Any = None) -> SizingResult:
-    """Size a :class:`~hepsopt.sizing.spec.SizingSpec` (see :class:`Sizer`)."""
-    return Sizer(spec, model).run(pareto=pareto, grid=grid, progress=progress)
+         progress: Any = None, warm_start: bool = False) -> SizingResult:
+    """Size a :class:`~hepsopt.sizing.spec.SizingSpec` (see :class:`Sizer` and :meth:`Sizer.run`)."""
+    return Sizer(spec, model).run(pareto=pareto, grid=grid, progress=progress, warm_start=warm_start)
 
 
 def design_vehicle_toml(result: SizingResult, spec: SizingSpec) -> str:
