@@ -66,6 +66,11 @@ def test_energy_sizing_bad_input_is_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "hepsopt", "size", "size_egress_motor", "--no-swarm"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "--no-swarm is for an energy sizing" in proc.stderr
+    # the swarm solves no NLPs: there is nothing for --warm-start to continue
+    proc = subprocess.run([sys.executable, "-m", "hepsopt", "size", "size_range", "--warm-start"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "--warm-start size the motor" in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
 @pytest.mark.slow

@@ -317,10 +317,12 @@ def test_pareto_fast_end_and_the_warm_started_front(tmp_path):
     objective fixes the time only to about the root of IPOPT's tolerance). With warm_start the points from the
     second interior one on start from their neighbour's multipliers: each within its epsilon and within 1e-4 of the
     mass the primal starts give (on this slipway front they land on other optima 3e-5 and 6e-5 heavier;
-    docs/sizing.md); the default run started every point from the primal start."""
+    docs/sizing.md); the default run started every point from the primal start. The grid check whose solves follow
+    the last one of their requirement gives the cold grid's verdicts design by design."""
     spec = load_sizing(str(_write(tmp_path / "front.toml", PARETO)))
     sizer = Sizer(spec)
-    cold = sizer.run(pareto=5, grid=False)
+    cold = sizer.run(pareto=5)
+    assert not cold.warm_start and cold.grid["nlps_from_neighbour"] == 0
     assert [p["start"] for p in cold.pareto] == ["sized"] + ["neighbour (primal)"] * 3 + ["fastest design (primal)"]
     transient = [r for r in spec.requirements if r.kind == "transient"]
     results = [cold.resolves[r.name] for r in transient]
@@ -340,7 +342,12 @@ def test_pareto_fast_end_and_the_warm_started_front(tmp_path):
     t_slow, eps_end = cold.pareto[0]["time_s"], cold.pareto[-1]["epsilon_s"]
     assert (eps_end - 1e-3 * t_slow) / (1.0 - 1e-3) == pytest.approx(t_fast, rel=1e-5)
 
-    warm = Sizer(spec).run(pareto=5, grid=False, warm_start=True)
+    warm = Sizer(spec).run(pareto=5, warm_start=True)
+    # the grid check's solves follow the last one of their requirement: the same verdicts, design by design
+    assert warm.warm_start
+    for key in ("evaluated", "best_design", "best_objective", "sized_no_worse", "infeasible_by", "transient_solves"):
+        assert warm.grid[key] == cold.grid[key], key
+    assert 0 <= warm.grid["nlps_from_neighbour"] <= warm.grid["nlps"] and warm.grid["transient_solves"] >= 1
     assert [p["start"] for p in warm.pareto] == ["sized", "neighbour (primal)", "neighbour (primal-dual)",
                                                  "neighbour (primal-dual)", "fastest design (primal)"]
     for a, b in zip(warm.pareto, cold.pareto, strict=True):
