@@ -210,10 +210,10 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
         for eps_t in np.linspace(t_slow, t_fast, points)[1:-1]:
             # each point from its neighbour: its design and trajectories (the primal start) and, with warm_start, from
             # the second point on (where the time row binds) its multipliers, at the one scale: IPOPT's warm start.
-            # size_egress_motor's front: 26, 18, 16 iterations against 69, 67, 74, the same masses within 1e-9; the
-            # slipway front of tests/test_sizing.py: 53 and 75 against 47 and 32, on other optima 3e-5 and 6e-5
-            # heavier (wider bound pushes kept the optimum, not the count); from the sized design, where the row is
-            # slack, 391 against 78. A warm start that fails is solved again from the primal start.
+            # Measured (docs/sizing.md): on size_egress_motor's front a quarter of the primal start's iterations, the
+            # same masses within 1e-8; on the slipway front of tests/test_sizing.py more iterations and other optima
+            # 3e-5 and 6e-5 heavier; from the sized design, where the row is slack, 391 against 78 (so the first
+            # point stays primal). A warm start that fails is solved again from the primal start.
             warm = prev if prev is not best and self.warm_start else None
             r = self.solve_design(nlp, transient, prev.design, prev_solutions, upper_override={row: float(eps_t)},
                                   warm_from=warm, scale=None if warm is None else scale)
