@@ -191,8 +191,8 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
         # the fastest end: the time weighted 1e4 kg/s in the same NLP's objective (its metric weights)
         weights = np.zeros(len(transient))
         weights[k] = 1e4
-        fast_scale = max(abs(self.objective_value(best.design, [r.final_time_s for r in results], transient)
-                             + 1e4 * results[k].final_time_s), 1e-3)
+        sized_objective = self.objective_value(best.design, [r.final_time_s for r in results], transient)
+        fast_scale = max(abs(sized_objective + 1e4 * results[k].final_time_s), 1e-3)
         fast = self.solve_design(nlp, transient, best.design, results, metric_weights=weights, scale=fast_scale)
         t_fast = float(fast.metrics[k]) if fast.success else t_slow
 
@@ -206,7 +206,7 @@ class Sizer(DesignMap, CoDesignMixin, ChecksMixin):
         prev = best
         prev_solutions = [dataclasses.replace(r, solution=sol) for r, sol in zip(results, best.solutions, strict=True)]
         # with warm_start, one objective scale along the front, so that a neighbour's multipliers fit the next NLP
-        scale = max(abs(self.objective_value(best.design, [r.final_time_s for r in results], transient)), 1e-3)
+        scale = max(abs(sized_objective), 1e-3)
         for eps_t in np.linspace(t_slow, t_fast, points)[1:-1]:
             # each point from its neighbour: its design and trajectories (the primal start) and, with warm_start, from
             # the second point on (where the time row binds) its multipliers, at the one scale: IPOPT's warm start.
